@@ -1,0 +1,4 @@
+"""``python -m halftone``: the same as the ``halftone`` command."""
+from halftone.cli import main
+
+main()

@@ -1,0 +1,279 @@
+"""View, clip and project: world polygons to screen polygons with linear depth keys.
+
+Conventions are those of shared/scene-format.md.  Each polygon gets a depth
+key that is linear in screen pixels, ``key = A*sx + B*sy + C``, smaller
+meaning nearer, which is what the paper's ``d = Ax + By + C`` needs:
+
+- orthographic: ``key = zv``, the view depth itself;
+- perspective: ``key = -1/zv``; reciprocal depth is linear in screen space
+  for a plane, and ordering by it is ordering by ``zv`` (both are > 0).
+
+Polygons are clipped against the near plane in view space before projection,
+so a polygon partly behind the eye is cut at ``zv = near`` rather than
+wrapping around through infinity.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from halftone.kernel import KernelPolygons
+from halftone.scene import Camera
+
+# A polygon whose 3D area is below this fraction of its squared extent has
+# collinear or repeated points only; one whose plane is within this sine of
+# containing the line of sight is edge-on.  Both project to no area.
+DEGENERATE_AREA = 1e-12
+EDGE_ON_SINE = 1e-12
+
+
+@dataclass(frozen=True)
+class View:
+    """The camera frame and the affine map between pixels and view-plane coordinates.
+
+    For a screen point (sx, sy): ``p = ax*sx + bx``, ``q = ay*sy + by``, where
+    (p, q) is (xv, yv) in an orthographic view and (xv/zv, yv/zv) in a
+    perspective one.
+    """
+
+    eye: np.ndarray
+    basis: np.ndarray       # rows r, u, f
+    perspective: bool
+    near: float
+    width: int
+    height: int
+    ax: float
+    bx: float
+    ay: float
+    by: float
+
+    def to_view(self, points: np.ndarray) -> np.ndarray:
+        """World points (n, 3) to view coordinates (xv, yv, zv)."""
+        return (np.asarray(points, dtype=np.float64) - self.eye) @ self.basis.T
+
+    def direction_to_view(self, vectors: np.ndarray) -> np.ndarray:
+        return np.asarray(vectors, dtype=np.float64) @ self.basis.T
+
+    def project(self, view_points: np.ndarray) -> np.ndarray:
+        """View points (n, 3), in front of the near plane, to screen pixels (n, 2)."""
+        xv, yv, zv = view_points[:, 0], view_points[:, 1], view_points[:, 2]
+        if self.perspective:
+            p, q = xv / zv, yv / zv
+        else:
+            p, q = xv, yv
+        out = np.empty((len(view_points), 2))
+        out[:, 0] = (p - self.bx) / self.ax
+        out[:, 1] = (q - self.by) / self.ay
+        return out
+
+    def unproject(self, sx: np.ndarray, sy: np.ndarray, key: np.ndarray) -> np.ndarray:
+        """Screen points with their depth keys back to view coordinates (n, 3)."""
+        p = self.ax * sx + self.bx
+        q = self.ay * sy + self.by
+        zv = -1.0 / key if self.perspective else key
+        out = np.empty((len(key), 3))
+        if self.perspective:
+            out[:, 0] = p * zv
+            out[:, 1] = q * zv
+        else:
+            out[:, 0] = p
+            out[:, 1] = q
+        out[:, 2] = zv
+        return out
+
+
+def make_view(camera: Camera, width: int, height: int) -> View:
+    f = camera.target - camera.eye
+    f = f / np.linalg.norm(f)
+    r = np.cross(f, camera.up)
+    r = r / np.linalg.norm(r)
+    u = np.cross(r, f)
+    a = width / height
+    if camera.projection == "perspective":
+        g = 1.0 / np.tan(np.radians(camera.fov) / 2)
+        # xn = g p / a, yn = g q; sx = (xn + 1) W / 2, sy = (1 - yn) H / 2
+        ax, bx = 2 * a / (g * width), -a / g
+        ay, by = -2 / (g * height), 1 / g
+    else:
+        # xn = p / (a scale), yn = q / scale
+        s = camera.scale
+        ax, bx = 2 * a * s / width, -a * s
+        ay, by = -2 * s / height, s
+    return View(eye=camera.eye, basis=np.stack([r, u, f]), perspective=camera.projection == "perspective",
+                near=camera.near, width=width, height=height, ax=ax, bx=bx, ay=ay, by=by)
+
+
+@dataclass(frozen=True)
+class ScreenPolygons:
+    """The scene's polygons as the kernel sees them, plus what shading needs back."""
+
+    kernel: KernelPolygons
+    source_index: np.ndarray   # int64 (n,): scene index of each screen polygon
+    normals: np.ndarray        # float64 (n, 3): unit normal in view space
+    view: View
+    dropped: int               # projections with no area (degenerate or edge-on)
+    culled_behind: int         # wholly behind the near plane
+    culled_outside: int        # wholly off the image
+
+
+def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> ScreenPolygons:
+    """World polygons (vertices, offsets) to screen polygons with depth planes."""
+    n = len(offsets) - 1
+    counts = np.diff(offsets)
+    pts = view.to_view(vertices)
+    near = view.near
+
+    # Clip against the near plane: most polygons are wholly in front or behind.
+    if n:
+        zv = pts[:, 2]
+        z_min = np.minimum.reduceat(zv, offsets[:-1])
+        z_max = np.maximum.reduceat(zv, offsets[:-1])
+    else:
+        z_min = z_max = np.zeros(0)
+    behind = z_max < near
+    crossing = ~behind & (z_min < near)
+    new_counts = np.where(behind, 0, counts)
+    clipped = {}
+    for k in np.flatnonzero(crossing):
+        poly = _clip_near(pts[offsets[k]:offsets[k + 1]], near)
+        clipped[k] = poly
+        new_counts[k] = len(poly) if len(poly) >= 3 else 0
+    culled_behind = int(np.count_nonzero(new_counts == 0))
+    pts, offsets, keep = _rebuild(pts, offsets, counts, new_counts, clipped)
+    source_index = np.flatnonzero(keep)
+
+    normals, h, degenerate = _planes(pts, offsets)
+    if view.perspective:
+        extent = np.maximum.reduceat(np.linalg.norm(pts, axis=1), offsets[:-1]) if len(source_index) else np.zeros(0)
+        edge_on = np.abs(h) <= EDGE_ON_SINE * extent
+    else:
+        edge_on = np.abs(normals[:, 2]) <= EDGE_ON_SINE
+    flat = degenerate | edge_on
+    dropped = int(np.count_nonzero(flat))
+
+    xy = view.project(pts)
+    # Wholly off the image: never seen, so never given to the kernel.
+    if len(source_index):
+        x_min = np.minimum.reduceat(xy[:, 0], offsets[:-1])
+        x_max = np.maximum.reduceat(xy[:, 0], offsets[:-1])
+        y_min = np.minimum.reduceat(xy[:, 1], offsets[:-1])
+        y_max = np.maximum.reduceat(xy[:, 1], offsets[:-1])
+        outside = (x_max < 0) | (x_min > view.width) | (y_max < 0) | (y_min > view.height)
+    else:
+        outside = np.zeros(0, dtype=bool)
+    outside &= ~flat
+    culled_outside = int(np.count_nonzero(outside))
+
+    use = ~(flat | outside)
+    if not use.all():
+        counts_now = np.diff(offsets)
+        xy_keep = np.repeat(use, counts_now)
+        xy = xy[xy_keep]
+        offsets = np.concatenate([[0], np.cumsum(counts_now[use])]).astype(np.int64)
+        normals, h, source_index = normals[use], h[use], source_index[use]
+
+    planes = _depth_planes(normals, h, view)
+    with np.errstate(all="ignore"):
+        finite = np.isfinite(planes).all(axis=1)
+    if not finite.all():  # a plane so nearly edge-on that its key overflowed
+        dropped += int(np.count_nonzero(~finite))
+        counts_now = np.diff(offsets)
+        xy = xy[np.repeat(finite, counts_now)]
+        offsets = np.concatenate([[0], np.cumsum(counts_now[finite])]).astype(np.int64)
+        normals, planes, source_index = normals[finite], planes[finite], source_index[finite]
+
+    return ScreenPolygons(
+        kernel=KernelPolygons(xy=np.ascontiguousarray(xy), offsets=offsets, planes=planes),
+        source_index=source_index, normals=normals, view=view,
+        dropped=dropped, culled_behind=culled_behind, culled_outside=culled_outside)
+
+
+def _clip_near(poly: np.ndarray, near: float) -> np.ndarray:
+    """Sutherland-Hodgman against zv >= near, for one polygon (m, 3)."""
+    out = []
+    prev = poly[-1]
+    prev_in = prev[2] >= near
+    for cur in poly:
+        cur_in = cur[2] >= near
+        if cur_in != prev_in:
+            t = (near - prev[2]) / (cur[2] - prev[2])
+            point = prev + t * (cur - prev)
+            point[2] = near  # exactly on the plane, whatever the rounding
+            out.append(point)
+        if cur_in:
+            out.append(cur)
+        prev, prev_in = cur, cur_in
+    return np.array(out).reshape(-1, 3)
+
+
+def _rebuild(pts, offsets, counts, new_counts, clipped):
+    """Vertex array and offsets after culling and clipping, polygon order kept."""
+    keep = new_counts > 0
+    if not clipped and keep.all():
+        return pts, offsets, keep
+    new_offsets = np.zeros(len(new_counts) + 1, dtype=np.int64)
+    np.cumsum(new_counts, out=new_offsets[1:])
+    out = np.empty((new_offsets[-1], 3))
+    unchanged = keep.copy()
+    unchanged[list(clipped)] = False
+    mask = np.repeat(unchanged, counts)
+    shift = np.repeat(new_offsets[:-1] - offsets[:-1], counts)
+    src = np.flatnonzero(mask)
+    out[src + shift[mask]] = pts[mask]
+    for k, poly in clipped.items():
+        if new_counts[k]:
+            out[new_offsets[k]:new_offsets[k + 1]] = poly
+    kept_offsets = np.concatenate([[0], np.cumsum(new_counts[keep])]).astype(np.int64)
+    return out, kept_offsets, keep
+
+
+def _planes(pts, offsets):
+    """Unit normals (Newell's method), plane offsets h (n . X = h) and a degenerate flag."""
+    n = len(offsets) - 1
+    if n == 0:
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=bool)
+    nxt = np.arange(1, len(pts) + 1)
+    nxt[offsets[1:] - 1] = offsets[:-1]
+    a, b = pts, pts[nxt]
+    terms = np.stack([(a[:, 1] - b[:, 1]) * (a[:, 2] + b[:, 2]),
+                      (a[:, 2] - b[:, 2]) * (a[:, 0] + b[:, 0]),
+                      (a[:, 0] - b[:, 0]) * (a[:, 1] + b[:, 1])], axis=1)
+    normal = np.add.reduceat(terms, offsets[:-1], axis=0)
+    lo = np.minimum.reduceat(pts, offsets[:-1], axis=0)
+    hi = np.maximum.reduceat(pts, offsets[:-1], axis=0)
+    extent2 = np.max(hi - lo, axis=1) ** 2
+    length = np.linalg.norm(normal, axis=1)
+    small = length <= DEGENERATE_AREA * extent2
+    # Newell's normal cancels for outlines that cross themselves (a bow tie):
+    # take the largest fan cross product there instead.
+    for k in np.flatnonzero(small & (extent2 > 0)):
+        poly = pts[offsets[k]:offsets[k + 1]]
+        cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
+        best = cross[np.argmax(np.linalg.norm(cross, axis=1))]
+        normal[k] = best
+        length[k] = np.linalg.norm(best)
+    degenerate = length <= DEGENERATE_AREA * extent2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = normal / length[:, None]
+    unit[degenerate] = (0.0, 0.0, 1.0)
+    centroid = np.add.reduceat(pts, offsets[:-1], axis=0) / np.diff(offsets)[:, None]
+    h = np.einsum("ij,ij->i", unit, centroid)
+    return unit, h, degenerate
+
+
+def _depth_planes(normals, h, view: View) -> np.ndarray:
+    """Depth key coefficients (A, B, C) per polygon, with key = A sx + B sy + C."""
+    nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if view.perspective:
+            # n . (p zv, q zv, zv) = h  =>  -1/zv = -(nx p + ny q + nz) / h
+            k0, kp, kq = -nz / h, -nx / h, -ny / h
+        else:
+            # zv = (h - nx p - ny q) / nz
+            k0, kp, kq = h / nz, -nx / nz, -ny / nz
+    planes = np.empty((len(normals), 3))
+    planes[:, 0] = kp * view.ax
+    planes[:, 1] = kq * view.ay
+    planes[:, 2] = k0 + kp * view.bx + kq * view.by
+    return planes

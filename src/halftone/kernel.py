@@ -1,0 +1,139 @@
+"""Typed Python entry points to the C kernel: checks before crossing, codes to exceptions.
+
+Every array is made C-contiguous with the dtype the header states and passed
+with ``ffi.from_buffer``, which keeps it alive for the call.  Scratch and
+output memory is allocated here, as the header's ``*_size()`` functions ask.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from halftone._kernel import ffi, lib
+from halftone.errors import KernelError
+
+#: numpy view of ``ht_entry``: one display file record per row.
+ENTRY_FIELDS = ("x", "y", "w", "h", "polygon")
+
+
+def _check(function: str, status: int) -> None:
+    if status != lib.HT_OK:
+        reason = ffi.string(lib.ht_strerror(status)).decode()
+        raise KernelError(function, status, reason)
+
+
+@dataclass(frozen=True)
+class KernelPolygons:
+    """Projected polygons in the kernel's layout (see csrc/halftone.h)."""
+
+    xy: np.ndarray        # float64 (n_vertices, 2), pixels, y down
+    offsets: np.ndarray   # int64 (n_polygons + 1,)
+    planes: np.ndarray    # float64 (n_polygons, 3), depth key A x + B y + C, smaller nearer
+
+    @property
+    def n_polygons(self) -> int:
+        return len(self.offsets) - 1
+
+
+def _as_c(array, dtype, shape_tail, name):
+    a = np.ascontiguousarray(array, dtype=dtype)
+    if a.shape[1:] != shape_tail:
+        raise ValueError(f"{name}: expected shape (n, {', '.join(map(str, shape_tail))}), got {a.shape}")
+    return a
+
+
+class _CPolygons:
+    """An ``ht_polygons`` struct over numpy arrays, holding them alive."""
+
+    def __init__(self, polygons: KernelPolygons):
+        self.xy = _as_c(polygons.xy, np.float64, (2,), "xy")
+        self.offsets = _as_c(polygons.offsets, np.int64, (), "offsets")
+        self.planes = _as_c(polygons.planes, np.float64, (3,), "planes")
+        n = len(self.offsets) - 1
+        if n < 0 or self.planes.shape[0] != n:
+            raise ValueError("offsets and planes disagree on the number of polygons")
+        if not (np.isfinite(self.xy).all() and np.isfinite(self.planes).all()):
+            raise ValueError("polygon coordinates and planes must be finite")
+        self.struct = ffi.new("ht_polygons *")
+        self.struct.n_polygons = n
+        self.struct.n_vertices = self.xy.shape[0]
+        self.struct.xy = ffi.from_buffer("double[]", self.xy)
+        self.struct.offsets = ffi.from_buffer("int64_t[]", self.offsets)
+        self.struct.planes = ffi.from_buffer("double[]", self.planes)
+
+
+@dataclass(frozen=True)
+class SubdivisionStats:
+    squares_per_level: list
+    classification_tests: int
+    depth_tests: int
+    polygons_shelved: int
+    entries: int
+
+
+def subdivide(polygons: KernelPolygons, width: int, height: int,
+              shelve_hidden: bool = True) -> tuple[np.ndarray, SubdivisionStats]:
+    """Run Warnock's subdivision; return the display file as int32 (n, 5) and stats."""
+    c = _CPolygons(polygons)
+    options = ffi.new("ht_options *")
+    lib.ht_default_options(options)
+    options.width = width
+    options.height = height
+    options.shelve_hidden = 1 if shelve_hidden else 0
+    size = lib.ht_subdivide_scratch_size(c.struct.n_polygons, options)
+    if size == 0:
+        raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
+    scratch = np.empty(size, dtype=np.uint8)
+    # Every record covers at least one pixel of the image and no two overlap,
+    # so width*height records always suffice; untouched pages cost nothing.
+    out = np.empty((width * height, 5), dtype=np.int32)
+    count = ffi.new("int64_t *")
+    stats = ffi.new("ht_stats *")
+    status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size,
+                              ffi.from_buffer("ht_entry[]", out), out.shape[0], count, stats)
+    _check("ht_subdivide", status)
+    levels = stats.levels
+    result = SubdivisionStats(
+        squares_per_level=[int(stats.squares_per_level[i]) for i in range(levels)],
+        classification_tests=int(stats.classification_tests),
+        depth_tests=int(stats.depth_tests),
+        polygons_shelved=int(stats.polygons_shelved),
+        entries=int(stats.entries),
+    )
+    # A view: the untouched tail of `out` was never paged in.
+    return out[: count[0]], result
+
+
+def scan(entries: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Scan a display file (int32 (n, 5)) in raster order into an int32 (height, width) map."""
+    entries = _as_c(entries, np.int32, (5,), "entries")
+    n = entries.shape[0]
+    size = lib.ht_scan_scratch_size(n, width, height)
+    if size == 0:
+        raise ValueError(f"image size {width}x{height} or entry count out of the kernel's range")
+    scratch = np.empty(size, dtype=np.uint8)
+    ids = np.empty((height, width), dtype=np.int32)
+    status = lib.ht_scan(ffi.from_buffer("ht_entry[]", entries), n, width, height,
+                         ffi.from_buffer(scratch), size, ffi.from_buffer("int32_t[]", ids))
+    _check("ht_scan", status)
+    return ids
+
+
+RELATIONS = {lib.HT_DISJOINT: "disjoint", lib.HT_INTERSECTING: "intersecting",
+             lib.HT_SURROUNDING: "surrounding"}
+
+
+def classify(polygons: KernelPolygons, k: int, x0: float, y0: float, size: float) -> str:
+    """The paper's relation of polygon k to the square [x0, x0+size] x [y0, y0+size]."""
+    c = _CPolygons(polygons)
+    r = lib.ht_classify(c.struct, k, x0, y0, size)
+    if r < 0:
+        raise IndexError(f"polygon {k} out of range or square size {size} not positive")
+    return RELATIONS[r]
+
+
+def winding(polygons: KernelPolygons, k: int, x: float, y: float) -> int:
+    """Nonzero-rule winding number of polygon k around (x, y)."""
+    c = _CPolygons(polygons)
+    return int(lib.ht_winding(c.struct, k, x, y))

@@ -1,0 +1,91 @@
+"""The pipeline: parsed scene -> screen polygons -> display file -> picture.
+
+``render(scene, options)`` is what the CLI calls and what a Python user calls;
+each phase hands the next a plain value and is timed for ``--stats``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from halftone import kernel
+from halftone.camera import make_view, project_polygons
+from halftone.display_file import DisplayFile
+from halftone.scene import MAX_PIXELS, MAX_SIDE, Scene
+from halftone.shading import shade
+
+
+@dataclass(frozen=True)
+class RenderOptions:
+    """How to render; None means "as the scene says"."""
+
+    width: Optional[int] = None
+    height: Optional[int] = None
+    shelve_hidden: bool = True   # inherited information: shelve polygons hidden behind a front surrounder
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    image: np.ndarray            # float64 (h, w, 3) in [0, 1]
+    ids: np.ndarray              # int32 (h, w): scene index of the polygon seen at each pixel centre, -1 none
+    display_file: DisplayFile
+    gray: bool                   # every colour is a gray: write one channel
+    stats: dict = field(default_factory=dict)
+
+
+def image_size(scene: Scene, options: RenderOptions) -> tuple[int, int]:
+    width = options.width if options.width is not None else scene.width
+    height = options.height if options.height is not None else scene.height
+    for name, value in (("width", width), ("height", height)):
+        if not 1 <= value <= MAX_SIDE:
+            raise ValueError(f"{name} must be from 1 to {MAX_SIDE}, got {value}")
+    if width * height > MAX_PIXELS:
+        raise ValueError(f"{width}x{height} is over the limit of {MAX_PIXELS} pixels")
+    return width, height
+
+
+def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResult:
+    options = options or RenderOptions()
+    width, height = image_size(scene, options)
+    times = {}
+
+    t = time.perf_counter()
+    view = make_view(scene.camera, width, height)
+    screen = project_polygons(scene.vertices, scene.offsets, view)
+    times["geometry"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    entries, sub = kernel.subdivide(screen.kernel, width, height, shelve_hidden=options.shelve_hidden)
+    times["kernel"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    kernel_ids = kernel.scan(entries, width, height)
+    times["scan"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    image = shade(scene, screen, kernel_ids)
+    # Kernel polygon numbers back to the scene's indices, for the map and the display file.
+    lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
+    ids = lookup[kernel_ids]
+    scene_entries = entries.copy()
+    scene_entries[:, 4] = lookup[entries[:, 4]]
+    times["shade"] = time.perf_counter() - t
+
+    stats = {
+        "width": width,
+        "height": height,
+        "polygons": scene.n_polygons,
+        "polygons_dropped": screen.dropped,
+        "polygons_culled": {"behind_eye": screen.culled_behind, "off_image": screen.culled_outside},
+        "squares_per_level": sub.squares_per_level,
+        "classification_tests": sub.classification_tests,
+        "depth_tests": sub.depth_tests,
+        "polygons_shelved": sub.polygons_shelved,
+        "display_file_entries": sub.entries,
+        "time_s": times,
+    }
+    return RenderResult(image=image, ids=ids, display_file=DisplayFile(scene_entries, width, height),
+                        gray=scene.is_gray, stats=stats)

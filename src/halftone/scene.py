@@ -1,0 +1,352 @@
+"""Read and validate a scene file into arrays (the fixed core of shared/scene-format.md).
+
+Everything is checked before any work is done, and every complaint names the
+file, the JSON path and what is wrong there.  Vertices are parsed into numpy
+once: a fast path converts all of them with one ``np.array`` call, and only
+when that fails does a slow path walk them to find and name the bad one.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from itertools import chain
+from typing import Any, Optional
+
+import numpy as np
+
+from halftone.errors import SceneError
+
+# Scene-wide limits, refused up front rather than by running out of memory.
+MAX_PIXELS = 1 << 26          # 64 Mpixel, e.g. 8192 x 8192
+MAX_SIDE = 1 << 16            # pixels on one side
+MAX_FILE_BYTES = 1 << 31      # 2 GiB of JSON
+
+DEFAULT_WIDTH = 512
+DEFAULT_HEIGHT = 512
+
+_TOP_KEYS = {"width", "height", "background", "camera", "lights", "polygons", "material"}
+_CAMERA_KEYS = {"eye", "target", "up", "projection", "fov", "scale", "near"}
+_LIGHT_KEYS = {"position", "direction", "color", "intensity"}
+_POLYGON_KEYS = {"vertices", "color"}
+_MATERIAL_KEYS = {"K", "M"}
+
+
+@dataclass(frozen=True)
+class Camera:
+    eye: np.ndarray
+    target: np.ndarray
+    up: np.ndarray
+    projection: str = "perspective"
+    fov: float = 45.0
+    scale: float = 1.0
+    near: float = 0.001
+
+
+@dataclass(frozen=True)
+class Light:
+    """A point light (``position``) or a directional one (``direction`` it shines along)."""
+
+    position: Optional[np.ndarray]
+    direction: Optional[np.ndarray]
+    color: np.ndarray
+    intensity: float = 1.0
+
+
+@dataclass(frozen=True)
+class Material:
+    """The paper's first shading rule ``s = K |cos theta| + M`` (scene-wide)."""
+
+    K: float = 0.8
+    M: float = 0.2
+
+
+@dataclass(frozen=True)
+class Scene:
+    source: str
+    width: int
+    height: int
+    background: np.ndarray          # float64 (3,)
+    camera: Camera
+    lights: tuple                   # of Light
+    material: Material
+    vertices: np.ndarray            # float64 (n_vertices, 3), world space
+    offsets: np.ndarray             # int64 (n_polygons + 1,): polygon k is vertices[offsets[k]:offsets[k+1]]
+    colors: np.ndarray              # float64 (n_polygons, 3)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n_polygons(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def is_gray(self) -> bool:
+        """True when every colour in the scene is a gray, so the picture is too."""
+        def gray(rgb: np.ndarray) -> bool:
+            rgb = np.asarray(rgb).reshape(-1, 3)
+            return bool(np.all(rgb == rgb[:, :1]))
+        return (gray(self.background) and gray(self.colors)
+                and all(gray(light.color) for light in self.lights))
+
+
+# --- Reading ------------------------------------------------------------------
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def load_json(path: str, text: Optional[str] = None) -> Any:
+    """The JSON value of a scene file (``-`` or given text: as named), or SceneError."""
+    source = path
+    if text is None:
+        try:
+            size = os.path.getsize(path)
+        except OSError as e:
+            raise SceneError(source, "", f"cannot read: {e.strerror or e}") from None
+        if size > MAX_FILE_BYTES:
+            raise SceneError(source, "", f"file is {size} bytes, over the limit of {MAX_FILE_BYTES}")
+        try:
+            with open(path, "rb") as f:
+                raw = f.read()
+        except OSError as e:
+            raise SceneError(source, "", f"cannot read: {e.strerror or e}") from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise SceneError(source, "", f"not UTF-8 text (byte {e.start})") from None
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as e:
+        raise SceneError(source, "", f"line {e.lineno}, column {e.colno}: invalid JSON: {e.msg}") from None
+    except ValueError as e:  # NaN / Infinity literals
+        raise SceneError(source, "", f"invalid JSON: {e}") from None
+    except RecursionError:
+        raise SceneError(source, "", "invalid JSON: nested too deeply") from None
+
+
+def load_scene(path: str, text: Optional[str] = None) -> Scene:
+    """Read and validate the scene file at ``path`` (or the given text under that name)."""
+    return parse_scene(load_json(path, text), source=path)
+
+
+# --- Validation ---------------------------------------------------------------
+
+class _Checker:
+    """Validation helpers that know the file name for their messages."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, path: str, message: str):
+        raise SceneError(self.source, path, message)
+
+    def object(self, value, path: str, allowed: set) -> dict:
+        if not isinstance(value, dict):
+            self.fail(path, f"expected an object, got {_kind(value)}")
+        unknown = sorted(set(value) - allowed)
+        if unknown:
+            where = f"{path}.{unknown[0]}" if path else unknown[0]
+            self.fail(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+        return value
+
+    def number(self, value, path: str, lo=None, hi=None, lo_open=False, hi_open=False) -> float:
+        if not _is_number(value):
+            self.fail(path, f"expected a finite number, got {_kind(value)}")
+        v = float(value)
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            self.fail(path, f"must be {'>' if lo_open else '>='} {lo:g}, got {v:g}")
+        if hi is not None and (v > hi or (hi_open and v == hi)):
+            self.fail(path, f"must be {'<' if hi_open else '<='} {hi:g}, got {v:g}")
+        return v
+
+    def integer(self, value, path: str, lo: int, hi: int) -> int:
+        if isinstance(value, bool) or not (isinstance(value, int)
+                                           or (isinstance(value, float) and value.is_integer())):
+            self.fail(path, f"expected a whole number, got {_kind(value)}")
+        v = int(value)
+        if not lo <= v <= hi:
+            self.fail(path, f"must be from {lo} to {hi}, got {v}")
+        return v
+
+    def point(self, value, path: str) -> np.ndarray:
+        if not isinstance(value, list) or len(value) != 3 or not all(map(_is_number, value)):
+            self.fail(path, f"expected 3 finite numbers, got {_describe_list(value)}")
+        return np.array(value, dtype=np.float64)
+
+    def color(self, value, path: str) -> np.ndarray:
+        if _is_number(value):
+            v = self.number(value, path, 0, 1)
+            return np.array([v, v, v])
+        if isinstance(value, list) and len(value) == 3 and all(map(_is_number, value)):
+            rgb = np.array(value, dtype=np.float64)
+            if rgb.min() < 0 or rgb.max() > 1:
+                self.fail(path, f"colour components must be from 0 to 1, got {value}")
+            return rgb
+        self.fail(path, f"expected a gray number or [r, g, b] from 0 to 1, got {_describe_list(value)}")
+
+
+def _is_number(v) -> bool:
+    t = type(v)  # not isinstance: JSON true and false are not numbers
+    if t is float:
+        return math.isfinite(v)
+    return t is int and -_INT_LIMIT < v < _INT_LIMIT
+
+
+_INT_LIMIT = 2 ** 1023  # larger integers do not fit in a float64
+
+
+def _kind(value) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value) if math.isfinite(value) else "a non-finite number"
+    if isinstance(value, str):
+        return f"the string {json.dumps(value)[:40]}"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    if isinstance(value, dict):
+        return "an object"
+    return type(value).__name__
+
+
+def _describe_list(value) -> str:
+    if isinstance(value, list):
+        if len(value) == 3:
+            bad = next((v for v in value if not _is_number(v)), None)
+            return f"a list holding {_kind(bad)}"
+        return str(len(value))
+    return _kind(value)
+
+
+def parse_scene(data: Any, source: str = "<scene>") -> Scene:
+    """Validate a decoded scene (a dict as from JSON) and build its arrays."""
+    check = _Checker(source)
+    top = check.object(data, "", _TOP_KEYS)
+
+    width = check.integer(top.get("width", DEFAULT_WIDTH), "width", 1, MAX_SIDE)
+    height = check.integer(top.get("height", DEFAULT_HEIGHT), "height", 1, MAX_SIDE)
+    if width * height > MAX_PIXELS:
+        check.fail("width", f"{width}x{height} is over the limit of {MAX_PIXELS} pixels")
+    background = check.color(top.get("background", 0), "background")
+    camera = _parse_camera(check, top.get("camera", {}))
+    lights = _parse_lights(check, top.get("lights"), camera)
+    material = _parse_material(check, top.get("material", {}))
+    vertices, offsets, colors = _parse_polygons(check, top.get("polygons", []))
+    return Scene(source=source, width=width, height=height, background=background,
+                 camera=camera, lights=lights, material=material,
+                 vertices=vertices, offsets=offsets, colors=colors)
+
+
+def _parse_camera(check: _Checker, value) -> Camera:
+    cam = check.object(value, "camera", _CAMERA_KEYS)
+    eye = check.point(cam.get("eye", [0, 0, 5]), "camera.eye")
+    target = check.point(cam.get("target", [0, 0, 0]), "camera.target")
+    up = check.point(cam.get("up", [0, 1, 0]), "camera.up")
+    projection = cam.get("projection", "perspective")
+    if projection not in ("perspective", "orthographic"):
+        check.fail("camera.projection", f'expected "perspective" or "orthographic", got {_kind(projection)}')
+    fov = check.number(cam.get("fov", 45), "camera.fov", 0, 180, lo_open=True, hi_open=True)
+    scale = check.number(cam.get("scale", 1), "camera.scale", 0, lo_open=True)
+    near = check.number(cam.get("near", 0.001), "camera.near", 0, lo_open=True)
+    forward = target - eye
+    length = np.linalg.norm(forward)
+    if not length > 0:
+        check.fail("camera.target", "is the same point as camera.eye: no view direction")
+    if not np.linalg.norm(up) > 0:
+        check.fail("camera.up", "is the zero vector")
+    sine = np.linalg.norm(np.cross(forward / length, up / np.linalg.norm(up)))
+    if sine < 1e-9:
+        check.fail("camera.up", "is parallel to the view direction (target - eye)")
+    return Camera(eye=eye, target=target, up=up, projection=projection,
+                  fov=fov, scale=scale, near=near)
+
+
+def _parse_lights(check: _Checker, value, camera: Camera) -> tuple:
+    if value is None:
+        return (Light(position=camera.eye.copy(), direction=None, color=np.ones(3)),)
+    if not isinstance(value, list):
+        check.fail("lights", f"expected a list of light objects, got {_kind(value)}")
+    lights = []
+    for i, item in enumerate(value):
+        path = f"lights[{i}]"
+        obj = check.object(item, path, _LIGHT_KEYS)
+        if "position" in obj and "direction" in obj:
+            check.fail(path, "give either position (a point light) or direction, not both")
+        position = direction = None
+        if "direction" in obj:
+            direction = check.point(obj["direction"], f"{path}.direction")
+            if not np.linalg.norm(direction) > 0:
+                check.fail(f"{path}.direction", "is the zero vector")
+        else:
+            position = check.point(obj.get("position", camera.eye.tolist()), f"{path}.position")
+        color = check.color(obj.get("color", 1), f"{path}.color")
+        intensity = check.number(obj.get("intensity", 1), f"{path}.intensity", 0)
+        lights.append(Light(position=position, direction=direction, color=color, intensity=intensity))
+    return tuple(lights)
+
+
+def _parse_material(check: _Checker, value) -> Material:
+    mat = check.object(value, "material", _MATERIAL_KEYS)
+    K = check.number(mat.get("K", Material.K), "material.K", 0)
+    M = check.number(mat.get("M", Material.M), "material.M", 0)
+    return Material(K=K, M=M)
+
+
+def _parse_polygons(check: _Checker, value):
+    if not isinstance(value, list):
+        check.fail("polygons", f"expected a list of polygon objects, got {_kind(value)}")
+    n = len(value)
+    counts = np.empty(n, dtype=np.int64)
+    vertex_lists = []
+    colors = np.ones((n, 3), dtype=np.float64)
+    allowed = _POLYGON_KEYS
+    for i, poly in enumerate(value):
+        if type(poly) is not dict or not poly.keys() <= allowed:
+            check.object(poly, f"polygons[{i}]", allowed)
+        vs = poly.get("vertices")
+        if type(vs) is not list or len(vs) < 3:
+            if vs is None:
+                check.fail(f"polygons[{i}]", "missing key vertices")
+            if not isinstance(vs, list):
+                check.fail(f"polygons[{i}].vertices", f"expected a list of [x, y, z] points, got {_kind(vs)}")
+            check.fail(f"polygons[{i}].vertices", f"a polygon needs at least 3 vertices, got {len(vs)}")
+        counts[i] = len(vs)
+        vertex_lists.append(vs)
+        if "color" in poly:
+            colors[i] = check.color(poly["color"], f"polygons[{i}].color")
+
+    flat = list(chain.from_iterable(vertex_lists))
+    vertices = _fast_vertices(flat)
+    if vertices is None:
+        _find_bad_vertex(check, vertex_lists)
+        raise AssertionError("a bad vertex was expected")  # pragma: no cover
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return vertices, offsets, colors
+
+
+def _fast_vertices(flat: list) -> Optional[np.ndarray]:
+    """All vertices as float64 (n, 3) in one conversion, or None if any is not 3 finite numbers."""
+    if not flat:
+        return np.zeros((0, 3), dtype=np.float64)
+    try:
+        # numpy would quietly turn true into 1 and "2" into 2.0: check the types too.
+        if set(map(type, flat)) != {list}:
+            return None
+        if not set(map(type, chain.from_iterable(flat))) <= {int, float}:
+            return None
+        array = np.array(flat, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if array.ndim != 2 or array.shape[1] != 3 or not np.isfinite(array).all():
+        return None
+    return array
+
+
+def _find_bad_vertex(check: _Checker, vertex_lists: list):
+    for i, vs in enumerate(vertex_lists):
+        for j, v in enumerate(vs):
+            check.point(v, f"polygons[{i}].vertices[{j}]")
