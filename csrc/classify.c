@@ -4,18 +4,16 @@
 #include "halftone.h"
 #include "internal.h"
 
-/* Squares are tested as if grown by this margin (pixels) on every side.  Pixel
- * centres lie 0.5 px inside square boundaries, so calling a polygon that only
- * grazes the margin "intersecting" costs a subdivision and never a wrong pixel,
- * while it keeps rounding in the edge tests from calling a touching polygon
- * surrounding or disjoint. */
+/* Squares are tested as if grown by this margin (pixels) on every side, so
+ * that rounding in the edge tests never calls a polygon that touches the
+ * square surrounding or disjoint; calling one that only grazes the margin
+ * intersecting costs a subdivision, never a wrong pixel. */
 #define HT_SQUARE_MARGIN 1e-6
 
 int ht__relation(const double *xy, int64_t begin, int64_t end,
-                 const double *bbox, double x0, double y0, double size)
+                 const double *bbox, double cx, double cy, double half)
 {
-    const double h = 0.5 * size + HT_SQUARE_MARGIN;  /* half side, grown */
-    const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size;
+    const double h = half + HT_SQUARE_MARGIN;  /* half side, grown */
     const double lo_x = cx - h, hi_x = cx + h, lo_y = cy - h, hi_y = cy + h;
 
     /* Bounding boxes first: most disjoint polygons leave here. */
@@ -98,7 +96,7 @@ int ht_classify(const ht_polygons *polygons, int64_t k, double x0, double y0, do
     const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
     double bbox[4];
     ht__bbox(polygons->xy, b, e, bbox);
-    return ht__relation(polygons->xy, b, e, bbox, x0, y0, size);
+    return ht__relation(polygons->xy, b, e, bbox, x0 + 0.5 * size, y0 + 0.5 * size, 0.5 * size);
 }
 
 int ht_winding(const ht_polygons *polygons, int64_t k, double x, double y)

@@ -5,9 +5,10 @@
 #include <stdint.h>
 
 /* Relation (ht_relation) of the polygon xy[begin..end) with box bbox
- * (x_min, y_min, x_max, y_max) to the square [x0, x0+size] x [y0, y0+size]. */
+ * (x_min, y_min, x_max, y_max) to the closed square of centre (cx, cy) and
+ * half side `half` (0: a point). */
 int ht__relation(const double *xy, int64_t begin, int64_t end,
-                 const double *bbox, double x0, double y0, double size);
+                 const double *bbox, double cx, double cy, double half);
 
 /* Nonzero-rule winding number of the polygon xy[begin..end) around (px, py),
  * with a horizontal ray and half-open crossings, so that a point on an edge

@@ -84,7 +84,7 @@ static inline double depth_key(const double *plane, double x, double y)
     return plane[0] * x + plane[1] * y + plane[2];
 }
 
-/* Is polygon q hidden behind front polygon f everywhere in the square of
+/* Is polygon q hidden behind front polygon f at every point of the square of
  * centre (cx, cy) and half side h?  The planes are extended: q's key minus
  * f's key is linear, so its minimum over the square is at a corner. */
 static inline int hidden_behind(const double *pf, int32_t f, const double *pq, int32_t q,
@@ -118,12 +118,19 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     int32_t *list = s->list;
     int32_t *surround = s->surround;
 
+    /* What is seen is sampled at pixel centres, so a polygon is classified
+     * against the square the square's pixel centres span (half side
+     * size/2 - 1/2; at pixel size, the centre itself): an edge that passes
+     * between the centres and the square's boundary changes no pixel, and an
+     * edge on a square boundary does not force subdivision down to pixels. */
+    const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size, h = 0.5 * size - 0.5;
+
     /* Classify the parent's intersecting polygons against the square */
     int64_t p_end = p_hi, top = s_hi;
     for (int64_t i = p_lo; i < p_end;) {
         const int32_t k = list[i];
         const int r = ht__relation(s->xy, s->offsets[k], s->offsets[k + 1],
-                                   s->bbox + 4 * (size_t)k, x0, y0, size);
+                                   s->bbox + 4 * (size_t)k, cx, cy, h);
         s->stats->classification_tests++;
         if (r == HT_INTERSECTING) {
             i++;
@@ -139,8 +146,6 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         emit(s, x0, y0, size, -1);
         return;
     }
-
-    const double h = 0.5 * size, cx = x0 + h, cy = y0 + h;
 
     /* Is there a surrounder in front of everything else in the square? */
     if (top > s_lo) {

@@ -1,0 +1,114 @@
+"""csrc/subdivide.c: Warnock's subdivision and its display file, on hand-made inputs."""
+import numpy as np
+import pytest
+
+from halftone import kernel
+from halftone.errors import KernelError
+from kernel_helpers import polygons
+
+BIG = [(-100, -100), (1000, -100), (1000, 1000), (-100, 1000)]
+
+
+def run(polys, width, height, **kw):
+    entries, stats = kernel.subdivide(polys, width, height, **kw)
+    return entries, stats, kernel.scan(entries, width, height)
+
+
+def test_empty_scene_is_one_background_square():
+    entries, stats, ids = run(polygons([]), 64, 64)
+    assert entries.tolist() == [[0, 0, 64, 64, -1]]
+    assert stats.squares_per_level[0] == 1 and sum(stats.squares_per_level) == 1
+    assert (ids == -1).all()
+
+
+def test_polygon_surrounding_the_image_is_one_square():
+    entries, stats, ids = run(polygons([BIG]), 100, 60)
+    assert entries.tolist() == [[0, 0, 100, 60, 0]]  # root 128, clipped to the image
+    assert (ids == 0).all()
+
+
+def test_front_surrounder_hides_the_rest_at_once():
+    # Polygon 1 is nearer everywhere (smaller key); polygon 0 is inside the root.
+    small = [(10, 10), (50, 10), (50, 50), (10, 50)]
+    entries, stats, ids = run(polygons([small, BIG], [(0, 0, 5), (0, 0, 1)]), 64, 64)
+    assert entries.tolist() == [[0, 0, 64, 64, 1]]
+    assert stats.classification_tests == 2
+
+
+def test_pixel_squares_only_along_edges():
+    square = [(16, 16), (48, 16), (48, 48), (16, 48)]  # edges on square boundaries
+    entries, stats, ids = run(polygons([square]), 64, 64)
+    assert (ids[16:48, 16:48] == 0).all()
+    assert (ids == 0).sum() == 32 * 32
+    # No pixel-size records: the edges lie on boundaries of level-2 squares,
+    # and touching squares resolve as they are split.
+    pixel = entries[(entries[:, 2] == 1)]
+    assert len(pixel) < 4 * 32 * 2
+
+
+def test_edge_pixels_are_where_the_edges_are():
+    tri = [(3.3, 5.1), (60.7, 20.2), (20.4, 58.9)]
+    entries, stats, ids = run(polygons([tri]), 64, 64)
+    pixel = entries[entries[:, 2] == 1]
+    # Every pixel-size record lies within a pixel of an edge: their count is
+    # about the perimeter times a small factor, far below the 64*64 area.
+    assert 0 < len(pixel) < 6 * 150
+    assert len(entries) < 64 * 64 / 3
+
+
+def test_nearest_at_pixel_centre_and_tie_rule():
+    left = [(0, 0), (40, 0), (40, 64), (0, 64)]
+    right = [(24, 0), (64, 0), (64, 64), (24, 64)]
+    # Equal keys everywhere: the lower number wins in the overlap.
+    _, _, ids = run(polygons([left, right], [(0, 0, 1), (0, 0, 1)]), 64, 64)
+    assert (ids[:, :40] == 0).all() and (ids[:, 40:] == 1).all()
+    _, _, ids = run(polygons([right, left], [(0, 0, 1), (0, 0, 1)]), 64, 64)
+    assert (ids[:, 24:] == 0).all() and (ids[:, :24] == 1).all()
+
+
+def test_interpenetrating_planes_split_along_their_intersection():
+    # Key of 0 is x - 32, key of 1 is 32 - x: 0 nearer left of x = 32.
+    full = [(0, 0), (64, 0), (64, 64), (0, 64)]
+    _, _, ids = run(polygons([full, full], [(1, 0, -32), (-1, 0, 32)]), 64, 64)
+    assert (ids[:, :32] == 0).all() and (ids[:, 32:] == 1).all()
+
+
+def test_shelving_saves_tests_and_changes_nothing():
+    rng = np.random.default_rng(7)
+    outlines, planes = [], []
+    for _ in range(60):
+        c = rng.uniform(0, 128, 2)
+        r = rng.uniform(5, 40)
+        a = np.sort(rng.uniform(0, 2 * np.pi, 5))
+        outlines.append(list(zip(c[0] + r * np.cos(a), c[1] + r * np.sin(a))))
+        planes.append((rng.normal() * 0.01, rng.normal() * 0.01, rng.uniform(1, 2)))
+    outlines.append(BIG)
+    planes.append((0, 0, 0.5))  # in front of half of them
+    for k in range(30):
+        planes[k] = (planes[k][0], planes[k][1], 0.1 + 0.01 * k)
+    p = polygons(outlines, planes)
+    e1, s1, ids1 = run(p, 128, 128, shelve_hidden=True)
+    e2, s2, ids2 = run(p, 128, 128, shelve_hidden=False)
+    assert (ids1 == ids2).all()
+    assert s1.polygons_shelved > 0 and s2.polygons_shelved == 0
+    assert s1.classification_tests < s2.classification_tests
+
+
+@pytest.mark.parametrize("width,height", [(1, 1), (1, 37), (37, 1), (100, 3), (65, 65)])
+def test_odd_image_sizes_are_tiled(width, height):
+    tri = [(0.2, 0.3), (width - 0.1, height * 0.5), (width * 0.3, height - 0.2)]
+    entries, stats, ids = run(polygons([tri]), width, height)
+    assert ids.shape == (height, width)
+    assert (entries[:, 2] * entries[:, 3]).sum() == width * height
+
+
+def test_bad_arrays_are_refused():
+    p = polygons([[(0, 0), (1, 0), (0, 1)]])
+    with pytest.raises(ValueError):
+        kernel.subdivide(p._replace(xy=p.xy * np.nan) if hasattr(p, "_replace") else
+                         type(p)(xy=p.xy * np.nan, offsets=p.offsets, planes=p.planes), 8, 8)
+    bad_offsets = type(p)(xy=p.xy, offsets=np.array([0, 5]), planes=p.planes)
+    with pytest.raises(KernelError, match="offsets"):
+        kernel.subdivide(bad_offsets, 8, 8)
+    with pytest.raises(ValueError):
+        kernel.subdivide(p, 0, 8)
