@@ -83,9 +83,15 @@ def outline(rng, shape: str) -> np.ndarray:
         p = np.stack([np.cos(ang), np.sin(ang)], axis=1)
         return p * rng.uniform(0.8, 1.2, (1, 2))  # a little stretch keeps it generic
     if shape == "bowtie":
-        a, b = rng.uniform(0.5, 1.0, 2)
-        s = rng.uniform(0.3, 0.8)
-        return np.array([[-a, -s], [a, s], [a, -s * b], [-a, s * b]], dtype=np.float64)
+        if rng.uniform() < 0.5:
+            # This one has zero net signed area (its lobes cancel): a plane
+            # normal taken from the signed area (Newell) vanishes here.
+            a, b = rng.uniform(0.5, 1.0, 2)
+            s = rng.uniform(0.3, 0.8)
+            return np.array([[-a, -s], [a, s], [a, -s * b], [-a, s * b]], dtype=np.float64)
+        x = rng.uniform(0.5, 1.0, 2)
+        y = rng.uniform(0.3, 0.8, 4)
+        return np.array([[-x[0], -y[0]], [x[1], y[1]], [x[1], -y[2]], [-x[0], y[3]]])
     raise ValueError(f"unknown shape {shape!r}")
 
 

@@ -20,10 +20,11 @@ Method
    Both directions have a unit ``zv`` component, so the ray parameter ``t`` *is*
    the depth ``zv`` of the point reached.
 3. Polygons are taken one at a time (vectorised over all pixels): the ray meets
-   the polygon's plane (normal by Newell's method, which is right for concave
-   and self-crossing outlines too) at ``t = (n.c - n.O) / (n.D)``.  Polygons
-   whose normal is zero, and rays parallel to the plane (``n.D == 0``, edge-on),
-   never hit.  A hit counts only when ``t > near``.
+   the polygon's plane at ``t = (n.c - n.O) / (n.D)`` (``c`` the centroid; the
+   normal ``n`` by Newell's method, or, where a self-crossing outline makes the
+   net area cancel, the largest cross product of vertex offsets).  Polygons
+   without a plane (collinear vertices: zero normal) and rays parallel to the
+   plane (``n.D == 0``, edge-on) never hit.  A hit counts only when ``t > near``.
 4. Containment uses the nonzero winding rule in the polygon's own plane: the
    hit point and the outline are projected on the coordinate plane that drops
    the dominant axis of the normal (an affine bijection of the polygon's plane,
@@ -153,11 +154,29 @@ def newell_normal(v: np.ndarray) -> np.ndarray:
     ])
 
 
-def _has_area(n: np.ndarray, v: np.ndarray) -> bool:
-    """False for a zero (or rounding-noise) normal: such polygons are never hit."""
-    extent = float(np.max(np.ptp(v, axis=0))) if len(v) else 0.0
-    norm = float(np.linalg.norm(n))
-    return bool(np.isfinite(norm) and norm > 1e-12 * extent * extent)
+def plane_normal(v: np.ndarray):
+    """Normal of the plane of a planar polygon (k, 3), or None if it has no plane.
+
+    Newell's normal is used when it is well conditioned.  Its length is twice the
+    *net* signed area, which cancels for self-crossing outlines such as a
+    symmetric bow-tie although the polygon has a plane and covers area; then the
+    largest cross product of two vertex offsets from the centroid is used.  A
+    polygon is degenerate (None: never hit) only when its vertices are collinear
+    up to rounding.
+    """
+    if len(v) < 3 or not np.all(np.isfinite(v)):
+        return None
+    extent2 = float(np.max(np.ptp(v, axis=0))) ** 2
+    n = newell_normal(v)
+    if np.linalg.norm(n) > 1e-6 * extent2:
+        return n
+    d = v - v.mean(axis=0)
+    cross = np.cross(d[:, None, :], d[None, :, :]).reshape(-1, 3)
+    lengths = np.linalg.norm(cross, axis=1)
+    k = int(np.argmax(lengths))
+    if not lengths[k] > 1e-12 * extent2:
+        return None
+    return cross[k]
 
 
 def winding_numbers(outline: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray:
@@ -275,9 +294,7 @@ def reference_ids(scene: dict):
 
     for index, world in enumerate(polys):
         v = cam.to_view(world)
-        n = newell_normal(v)
-        if not _has_area(n, v):
-            n = None
+        n = plane_normal(v)
         views.append(v)
         normals.append(n)
         if n is None:

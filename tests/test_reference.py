@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from random_scenes import random_scene
-from reference import Camera, clip_near, newell_normal, reference_ids, winding_numbers
+from reference import Camera, clip_near, newell_normal, plane_normal, reference_ids, winding_numbers
 
 
 def make_scene(polygons, width=8, height=8, **camera):
@@ -152,6 +152,19 @@ def test_pentagram_centre_is_inside_by_nonzero_rule():
     assert ids[0, 0] == -1 and ids[8, 8] == -1
     # Pixel (1, 4) has its centre at (0, 2/3): inside the top spike (winding 1).
     assert ids[1, 4] == 0
+
+
+def test_bowtie_with_zero_net_area_shows_both_lobes():
+    # Lobes cancel in the signed area (Newell's normal is zero) but by the
+    # nonzero rule both are inside.  8x8 orthographic: pixel (3, 1) has its
+    # centre at (-0.625, 0.125), inside the left lobe (|y| <= 0.5*0.625/0.75);
+    # pixel (3, 6) mirrors it; (3, 3) at (-0.125, 0.125) is in the waist, outside.
+    bowtie = [(-0.75, -0.5, 0), (0.75, 0.5, 0), (0.75, -0.5, 0), (-0.75, 0.5, 0)]
+    assert np.linalg.norm(newell_normal(np.array(bowtie, dtype=float))) == 0
+    ids, amb = reference_ids(make_scene([bowtie], projection="orthographic"))
+    assert ids[3, 1] == 0 and ids[3, 6] == 0 and ids[4, 1] == 0 and ids[4, 6] == 0
+    assert ids[3, 3] == -1 and ids[3, 4] == -1 and ids[0, 0] == -1
+    assert not amb.any()
 
 
 def test_winding_numbers_orientation_and_outside():
@@ -315,7 +328,8 @@ def test_probe_disagreements_are_all_in_the_ambiguous_mask():
     tris = []
     while len(tris) < 40:
         xy = rng.integers(0, 2 * size + 1, (3, 2)) * (px_world / 2) - scale
-        if abs(np.cross(xy[1] - xy[0], xy[2] - xy[0])) < 1e-9:
+        e1, e2 = xy[1] - xy[0], xy[2] - xy[0]
+        if abs(e1[0] * e2[1] - e1[1] * e2[0]) < 1e-9:
             continue
         z = rng.uniform(-1, 1, (3, 1))
         tris.append(np.hstack([xy, z]).tolist())
@@ -347,7 +361,9 @@ def screen_space_ids(scene):
     ids = np.full(sx.size, -1, dtype=np.int32)
     for index, poly in enumerate(scene["polygons"]):
         v = cam.to_view(poly["vertices"])
-        n = newell_normal(v)
+        n = plane_normal(v)
+        if n is None:
+            continue
         clipped = clip_near(v, cam.near)
         if len(clipped) < 3:
             continue
@@ -376,7 +392,7 @@ def test_reference_agrees_with_screen_space_method(seed, projection, placement):
     other = screen_space_ids(scene)
     bad = (ids != other) & ~amb
     assert not bad.any(), f"seed {seed}: {bad.sum()} pixels differ, e.g. {np.argwhere(bad)[:5].tolist()}"
-    assert (ids >= 0).sum() > 0.2 * ids.size  # the scene does show something
+    assert len(np.unique(ids[ids >= 0])) >= 5  # the scene does show something
 
 
 # ---------------------------------------------------------------- random scene generator
@@ -407,10 +423,10 @@ def test_random_scene_is_valid(seed, projection, placement):
         assert v.shape[1] == 3 and 3 <= len(v) <= 12
         assert np.linalg.norm(v[0] - v[-1]) > 0  # first vertex not repeated
         edges = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
-        n = newell_normal(v)
         extent = np.ptp(v, axis=0).max()
         assert edges.min() > 1e-3 * extent
-        assert np.linalg.norm(n) > 1e-3 * extent ** 2  # real area
+        n = plane_normal(v)
+        assert n is not None and np.linalg.norm(n) > 1e-3 * extent ** 2  # not near-collinear
         dist = np.abs((v - v.mean(axis=0)) @ (n / np.linalg.norm(n)))
         assert dist.max() < 1e-12 * max(extent, np.abs(v).max())  # planar
     assert {3, 4}.issubset(counts) and max(counts) > 6  # a mix of shapes

@@ -202,7 +202,7 @@ def _kind(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
-        return repr(value) if math.isfinite(value) else "a non-finite number"
+        return repr(value) if _is_number(value) else "a number out of range"
     if isinstance(value, str):
         return f"the string {json.dumps(value)[:40]}"
     if isinstance(value, list):

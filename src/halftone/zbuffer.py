@@ -75,7 +75,8 @@ _DEFAULT_CAMERA = {
 class ZScene:
     """A scene reduced to what the z-buffer needs (already parsed)."""
 
-    tris: np.ndarray       # (T, 3, 3) float64 world-space triangles
+    pts: np.ndarray        # (3, 3*T) world coordinates: pts[c, k*T + t] is
+                           # coordinate c of vertex k of triangle t
     tri_poly: np.ndarray   # (T,) int64 polygon index of each triangle
     width: int
     height: int
@@ -132,8 +133,10 @@ def prepare(scene: dict) -> ZScene:
     else:
         tris = np.zeros((0, 3, 3))
         tri_poly = np.zeros(0, dtype=np.int64)
+    # structure-of-arrays layout: every later step reads contiguous rows
+    pts = np.ascontiguousarray(tris.transpose(2, 1, 0)).reshape(3, -1)
     return ZScene(
-        tris=np.ascontiguousarray(tris), tri_poly=tri_poly,
+        pts=pts, tri_poly=tri_poly,
         width=width, height=height, eye=eye, basis=basis,
         perspective=(proj == "perspective"),
         g=1.0 / math.tan(math.radians(float(cam["fov"])) / 2.0),
@@ -144,12 +147,14 @@ def prepare(scene: dict) -> ZScene:
 def _transform(zs: ZScene):
     """World triangles -> screen x, y and the interpolated depth quantity w.
 
-    Returns three (T, 3) arrays.  For perspective ``w = 1/zv`` (affine in
-    screen space); for orthographic ``w = zv``.
+    Returns three (3, T) arrays (row k = vertex k of every triangle).  For
+    perspective ``w = 1/zv`` (affine in screen space); for orthographic
+    ``w = zv``.
     """
     W, H = zs.width, zs.height
-    view = (zs.tris.reshape(-1, 3) - zs.eye) @ zs.basis   # (3T, 3)
-    xv, yv, zv = view[:, 0], view[:, 1], view[:, 2]
+    view = zs.basis.T @ zs.pts
+    view -= (zs.basis.T @ zs.eye)[:, None]
+    xv, yv, zv = view[0], view[1], view[2]
     if zv.size:
         zmin = float(zv.min())
         assert zmin > zs.near, (
@@ -159,15 +164,28 @@ def _transform(zs: ZScene):
     if zs.perspective:
         w = 1.0 / zv
         k = zs.g * H * 0.5
-        sx = W * 0.5 + k * (xv * w)
-        sy = H * 0.5 - k * (yv * w)
+        xv *= w
+        yv *= w
     else:
         w = zv
         k = H * 0.5 / zs.scale
-        sx = W * 0.5 + k * xv
-        sy = H * 0.5 - k * yv
-    T = zs.tris.shape[0]
-    return sx.reshape(T, 3), sy.reshape(T, 3), w.reshape(T, 3)
+    xv *= k
+    xv += W * 0.5
+    yv *= -k
+    yv += H * 0.5
+    T = zs.pts.shape[1] // 3
+    return xv.reshape(3, T), yv.reshape(3, T), w.reshape(3, T)
+
+
+def _edge(xs, ys, xe, ye):
+    """Edge from (xs, ys) to (xe, ye) as x(y) = q + m*y (m = 0 if flat)."""
+    dy = ye - ys
+    flat = dy == 0.0
+    dy[flat] = 1.0
+    m = xe - xs
+    m /= dy
+    m[flat] = 0.0
+    return m, xs - m * ys
 
 
 def _setup(zs: ZScene, sx, sy, w):
@@ -176,20 +194,21 @@ def _setup(zs: ZScene, sx, sy, w):
     Vertices are sorted by screen y (a top, b middle, c bottom).  Rows whose
     centre y lies in ``[ya, yb)`` form the top trapezoid, bounded by the long
     edge a-c and the short edge a-b; rows with y in ``[yb, yc]`` form the
-    bottom one, bounded by a-c and b-c.  In each trapezoid one edge is the
-    left bound and the other the right bound on every row, so a row's span
-    of inside pixel centres is ``[xl(y), xr(y)]`` with each edge stored as
+    bottom one, bounded by a-c and b-c.  On a row, the span of pixel centres
+    inside the triangle is ``[min(xA, xS), max(xA, xS)]``, xA and xS being
+    where the long and the short edge cross the row; each edge is stored as
     ``x(y) = q + m*y``.  A horizontal edge gets m = 0, q = x of its start,
     which gives the right span on the one row where it can matter.
 
-    Returns a dict of per-trapezoid columns (all 1-D, same length):
-    ``row0``, ``nrows``, ``mL``, ``qL``, ``mR``, ``qR``, ``pa``, ``c0``,
-    ``cr``, ``poly``; the depth quantity at pixel index ``pix = i*W + j``
-    on row i is ``pa*pix + c0 + cr*i``.
+    Returns ``(common, halves)``: ``common`` holds per-triangle columns
+    ``mA``, ``qA`` (long edge), ``pa``, ``c0``, ``cr`` (depth: the depth
+    quantity at pixel index ``pix = i*W + j`` on row i is
+    ``pa*pix + c0 + cr*i``) and ``poly``; ``halves`` is a list of two dicts
+    (top, bottom) with ``row0``, ``nrows``, ``mS``, ``qS``.
     """
     W, H = zs.width, zs.height
-    x0, x1, x2 = sx[:, 0], sx[:, 1], sx[:, 2]
-    y0, y1, y2 = sy[:, 0], sy[:, 1], sy[:, 2]
+    x0, x1, x2 = sx
+    y0, y1, y2 = sy
 
     # cull: no pixel centre in the bounding box, or zero area
     ymin = np.minimum(np.minimum(y0, y1), y2)
@@ -205,63 +224,55 @@ def _setup(zs: ZScene, sx, sy, w):
                <= np.minimum(np.floor(xmax - 0.5), W - 1.0))
             & (np.abs(area2) > 1e-12))
     idx = np.flatnonzero(keep)
-    sx, sy, w = sx[idx], sy[idx], w[idx]
-    x0, y0 = x0[idx], y0[idx]
+    n = idx.size
+    sx = sx[:, idx]
+    sy = sy[:, idx]
+    w = w[:, idx]
+    ymin, ymax = ymin[idx], ymax[idx]
     ex1, ey1, ex2, ey2 = ex1[idx], ey1[idx], ex2[idx], ey2[idx]
-    ew1 = w[:, 1] - w[:, 0]
-    ew2 = w[:, 2] - w[:, 0]
     inv = 1.0 / area2[idx]
+    ew1 = w[1] - w[0]
+    ew2 = w[2] - w[0]
 
     # depth plane w = pa*x + pb*y + pc; at pixel (i, j): x = j+.5, y = i+.5
     # and j = pix - i*W, so w = pa*pix + (pc + .5*pa + .5*pb) + (pb - pa*W)*i
     pa = (ew1 * ey2 - ew2 * ey1) * inv
     pb = (ex1 * ew2 - ex2 * ew1) * inv
-    pc = w[:, 0] - pa * x0 - pb * y0
+    pc = w[0] - pa * sx[0] - pb * sy[0]
     c0 = pc + 0.5 * pa + 0.5 * pb
     cr = pb - pa * W
 
-    order = np.argsort(sy, axis=1)
-    ys = np.take_along_axis(sy, order, axis=1)
-    xs = np.take_along_axis(sx, order, axis=1)
-    ya, yb, yc = ys[:, 0], ys[:, 1], ys[:, 2]
-    xa, xb, xc = xs[:, 0], xs[:, 1], xs[:, 2]
+    # sort the vertices by y: a = first argmin, c = first argmax, b = other
+    ka = np.argmin(sy, axis=0)
+    kc = np.argmax(sy, axis=0)
+    kb = 3 - ka - kc             # ka != kc since the area is non-zero
+    ar = np.arange(n)
+    fx, fy = sx.ravel(), sy.ravel()
+    ia, ib, ic = ka * n + ar, kb * n + ar, kc * n + ar
+    xa, xb, xc = fx[ia], fx[ib], fx[ic]
+    ya, yb, yc = ymin, fy[ib], ymax
 
-    def edge(xs_, ys_, xe, ye):
-        dy = ye - ys_
-        flat = dy == 0.0
-        m = np.where(flat, 0.0, (xe - xs_) / np.where(flat, 1.0, dy))
-        return m, xs_ - m * ys_
+    mA, qA = _edge(xa, ya, xc, yc)       # long edge
+    m1, q1 = _edge(xa, ya, xb, yb)       # top short edge
+    m2, q2 = _edge(xb, yb, xc, yc)       # bottom short edge
 
-    mA, qA = edge(xa, ya, xc, yc)       # long edge
-    m1, q1 = edge(xa, ya, xb, yb)       # top short edge
-    m2, q2 = edge(xb, yb, xc, yc)       # bottom short edge
-    short_left = xb < qA + mA * yb      # b lies left of the long edge
-
-    # rows: top   i in [ceil(ya-.5), ceil(yb-.5) - 1]
+    # rows: top    i in [ceil(ya-.5), ceil(yb-.5) - 1]
     #       bottom i in [ceil(yb-.5), floor(yc-.5)]   (clipped to the image)
     ra = np.maximum(np.ceil(ya - 0.5), 0.0)
     rb = np.ceil(yb - 0.5)
     rc = np.minimum(np.floor(yc - 0.5), H - 1.0)
     top_end = np.minimum(rb - 1.0, H - 1.0)
     bot_start = np.maximum(rb, 0.0)
-
-    def cat(t, b):
-        return np.concatenate([t, b])
-
-    nrows = cat(top_end - ra + 1.0, rc - bot_start + 1.0)
-    mL = cat(np.where(short_left, m1, mA), np.where(short_left, m2, mA))
-    qL = cat(np.where(short_left, q1, qA), np.where(short_left, q2, qA))
-    mR = cat(np.where(short_left, mA, m1), np.where(short_left, mA, m2))
-    qR = cat(np.where(short_left, qA, q1), np.where(short_left, qA, q2))
-    ok = np.flatnonzero(nrows > 0)
-    poly = zs.tri_poly[idx]
-    return {
-        "row0": cat(ra, bot_start)[ok].astype(np.int64),
-        "nrows": nrows[ok].astype(np.int64),
-        "mL": mL[ok], "qL": qL[ok], "mR": mR[ok], "qR": qR[ok],
-        "pa": cat(pa, pa)[ok], "c0": cat(c0, c0)[ok], "cr": cat(cr, cr)[ok],
-        "poly": cat(poly, poly)[ok].astype(np.uint32),
-    }
+    n_top = np.maximum(top_end - ra + 1.0, 0.0).astype(np.int64)
+    n_bot = np.maximum(rc - bot_start + 1.0, 0.0).astype(np.int64)
+    common = {"mA": mA, "qA": qA, "pa": pa, "c0": c0, "cr": cr,
+              "poly": zs.tri_poly[idx].astype(np.uint32)}
+    halves = [
+        {"row0": ra.astype(np.int64), "nrows": n_top, "mS": m1, "qS": q1},
+        {"row0": bot_start.astype(np.int64), "nrows": n_bot,
+         "mS": m2, "qS": q2},
+    ]
+    return common, halves
 
 
 def _chunks(cum: np.ndarray, size: int):
@@ -294,7 +305,7 @@ def rasterise(zs: ZScene, timings: Optional[dict] = None,
     persp = zs.perspective
     sx, sy, w = _transform(zs)
     t1 = clock()
-    tz = _setup(zs, sx, sy, w)
+    common, halves = _setup(zs, sx, sy, w)
     del sx, sy, w
     t2 = clock()
     t_setup = t2 - t1
@@ -303,37 +314,44 @@ def rasterise(zs: ZScene, timings: Optional[dict] = None,
 
     buf = np.zeros(W * H, dtype=np.uint64)
     rep = np.repeat
-    for g0, g1 in _chunks(np.cumsum(tz["nrows"]), span_chunk):
+    groups = [(half, g0, g1) for half in halves
+              for g0, g1 in _chunks(np.cumsum(half["nrows"]), span_chunk)]
+    for half, g0, g1 in groups:
         tA = clock()
         # --- one span per (trapezoid, row) ---
-        nr = tz["nrows"][g0:g1]
+        nr = half["nrows"][g0:g1]
         ns = int(nr.sum())
-        first = np.cumsum(nr) - nr
+        if ns == 0:
+            continue
+        first = np.cumsum(nr)
+        first -= nr
         rows = np.arange(ns, dtype=np.int64)
-        rows += rep(tz["row0"][g0:g1] - first, nr)
+        rows += rep(half["row0"][g0:g1] - first, nr)
         y = rows + 0.5
-        xl = rep(tz["mL"][g0:g1], nr) * y
-        xl += rep(tz["qL"][g0:g1], nr)
-        xr = rep(tz["mR"][g0:g1], nr) * y
-        xr += rep(tz["qR"][g0:g1], nr)
-        # pixel centres j + .5 in [xl, xr], clipped to the image
-        xl -= 0.5
-        np.ceil(xl, out=xl)
-        np.maximum(xl, 0.0, out=xl)
-        xr -= 0.5
-        np.floor(xr, out=xr)
-        np.minimum(xr, W - 1.0, out=xr)
-        cstart = xl.astype(np.int64)
-        length = xr.astype(np.int64)
+        xa = rep(common["mA"][g0:g1], nr) * y
+        xa += rep(common["qA"][g0:g1], nr)
+        xs = rep(half["mS"][g0:g1], nr) * y
+        xs += rep(half["qS"][g0:g1], nr)
+        # pixel centres j + .5 in [lo, hi], clipped to the image
+        lo = np.minimum(xa, xs)
+        hi = np.maximum(xa, xs, out=xa)
+        lo -= 0.5
+        np.ceil(lo, out=lo)
+        np.maximum(lo, 0.0, out=lo)
+        hi -= 0.5
+        np.floor(hi, out=hi)
+        np.minimum(hi, W - 1.0, out=hi)
+        cstart = lo.astype(np.int64)
+        length = hi.astype(np.int64)
         length -= cstart
         length += 1
         np.maximum(length, 0, out=length)
         base = rows * W
         base += cstart
-        pa = rep(tz["pa"][g0:g1], nr)
-        cst = rep(tz["cr"][g0:g1], nr) * rows
-        cst += rep(tz["c0"][g0:g1], nr)
-        poly = rep(tz["poly"][g0:g1], nr)
+        pa = rep(common["pa"][g0:g1], nr)
+        cst = rep(common["cr"][g0:g1], nr) * rows
+        cst += rep(common["c0"][g0:g1], nr)
+        poly = rep(common["poly"][g0:g1], nr)
         tB = clock()
         t_setup += tB - tA
         # --- fragments, in chunks of about frag_chunk ---

@@ -1,0 +1,30 @@
+# Wraps the standard tools; `make help` lists the targets.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+KERNEL := csrc/halftone.h csrc/internal.h csrc/classify.c csrc/subdivide.c csrc/scan.c \
+          src/halftone/_build_kernel.py setup.py pyproject.toml
+
+.PHONY: help install test bench scenes clean
+
+help:  ## list the targets
+	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+
+install: $(VENV)/.installed  ## make the virtual environment and install halftone (compiles the C kernel)
+
+$(VENV)/.installed: $(KERNEL)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet ".[test]"
+	touch $@
+
+test: install  ## run the whole test suite
+	$(BIN)/python -m pytest
+
+bench: install  ## run the benchmark suite against a numpy z-buffer
+	$(BIN)/python -m halftone.bench
+
+scenes: install  ## rewrite the example scenes in scenes/
+	$(BIN)/python scripts/make_scenes.py
+
+clean:  ## remove the build and the environment
+	rm -rf build $(VENV) src/*.egg-info src/halftone/*.so src/halftone/_halftone_kernel.c bench-out

@@ -1,0 +1,124 @@
+"""Write the example scenes in scenes/ (deterministic; run from the project root).
+
+    python scripts/make_scenes.py
+"""
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+OUT = Path(__file__).resolve().parents[1] / "scenes"
+
+
+def box(center, size, rotation_deg=(0, 0, 0), color=1.0):
+    """The six faces of a box as polygon objects."""
+    cx, cy, cz = center
+    sx, sy, sz = (s / 2 for s in size)
+    corners = np.array([[x, y, z] for x in (-sx, sx) for y in (-sy, sy) for z in (-sz, sz)])
+    corners = corners @ rotation(*rotation_deg).T + np.array(center)
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    return [{"vertices": np.round(corners[list(f)], 6).tolist(), "color": color} for f in faces]
+
+
+def rotation(ax, ay, az):
+    ax, ay, az = (math.radians(a) for a in (ax, ay, az))
+    rx = np.array([[1, 0, 0], [0, math.cos(ax), -math.sin(ax)], [0, math.sin(ax), math.cos(ax)]])
+    ry = np.array([[math.cos(ay), 0, math.sin(ay)], [0, 1, 0], [-math.sin(ay), 0, math.cos(ay)]])
+    rz = np.array([[math.cos(az), -math.sin(az), 0], [math.sin(az), math.cos(az), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def pencil(start, direction, length, radius, color):
+    """A hexagonal pencil: six side faces, a sharpened cone of six triangles, an end cap."""
+    d = np.array(direction, float)
+    d /= np.linalg.norm(d)
+    a = np.cross(d, [0, 1, 0])
+    if np.linalg.norm(a) < 1e-6:
+        a = np.cross(d, [1, 0, 0])
+    a /= np.linalg.norm(a)
+    b = np.cross(d, a)
+    s = np.array(start, float)
+    ring = [radius * (math.cos(t) * a + math.sin(t) * b) for t in np.linspace(0, 2 * math.pi, 7)[:-1] + math.pi / 6]
+    body_end = s + d * length
+    tip = body_end + d * radius * 3.5
+    polys = []
+    for i in range(6):
+        p, q = ring[i], ring[(i + 1) % 6]
+        polys.append({"vertices": [list(s + p), list(s + q), list(body_end + q), list(body_end + p)], "color": color})
+        polys.append({"vertices": [list(body_end + p), list(body_end + q), list(tip)], "color": [0.93, 0.80, 0.62]})
+    polys.append({"vertices": [list(s + p) for p in ring], "color": [0.95, 0.6, 0.65]})
+    for poly in polys:
+        poly["vertices"] = np.round(np.array(poly["vertices"]), 6).tolist()
+    return polys
+
+
+def star(center, r_out, r_in, points, normal_axis="z", color=1.0):
+    cx, cy, cz = center
+    verts = []
+    for i in range(2 * points):
+        r = r_out if i % 2 == 0 else r_in
+        t = math.pi / 2 + i * math.pi / points
+        verts.append([cx + r * math.cos(t), cy + r * math.sin(t), cz])
+    return {"vertices": np.round(verts, 6).tolist(), "color": color}
+
+
+def write(name, scene):
+    (OUT / name).write_text(json.dumps(scene, indent=1) + "\n")
+
+
+def main():
+    OUT.mkdir(exist_ok=True)
+
+    write("cubes.json", {
+        "width": 512, "height": 384, "background": [0.08, 0.09, 0.12],
+        "camera": {"eye": [4.5, 3.2, 6.5], "target": [0.2, 0.1, 0], "fov": 40},
+        "lights": [{"position": [6, 8, 5]}],
+        "polygons": box((0, 0, 0), (2, 2, 2), (0, 20, 0), [0.85, 0.35, 0.25])
+                    + box((0.9, 0.5, 0.6), (1.6, 1.6, 1.6), (30, 40, 10), [0.3, 0.55, 0.85])
+                    + box((0, -1.2, 0), (7, 0.2, 5), (0, 0, 0), 0.7),
+    })
+
+    polygons = [{"vertices": [[-6, -1.1, -4], [6, -1.1, -4], [6, -1.1, 4], [-6, -1.1, 4]], "color": [0.55, 0.38, 0.22]}]
+    colors = [[0.95, 0.78, 0.1], [0.2, 0.45, 0.85], [0.85, 0.15, 0.15], [0.2, 0.65, 0.3], [0.95, 0.78, 0.1]]
+    for i, c in enumerate(colors):
+        ang = math.radians(-35 + 17 * i)
+        polygons += pencil((-2.4 + 0.9 * i, -1.1 + 0.12, -1.5 + 0.5 * (i % 2)),
+                           (math.cos(ang), 0, math.sin(ang)), 3.0, 0.12, c)
+    write("pencils.json", {
+        "width": 640, "height": 400, "background": [0.92, 0.93, 0.95],
+        "camera": {"eye": [0, 2.6, 4.2], "target": [0, -1.0, 0], "fov": 50},
+        "lights": [{"position": [-3, 6, 4], "intensity": 0.9}, {"direction": [0.3, -1, -0.2], "intensity": 0.3}],
+        "polygons": polygons,
+    })
+
+    write("concave.json", {
+        "width": 400, "height": 400, "background": 1,
+        "camera": {"eye": [0.8, 1.2, 6], "projection": "orthographic", "scale": 2.2},
+        "lights": [{"direction": [-0.3, -0.4, -1]}],
+        "material": {"K": 0.7, "M": 0.15},
+        "polygons": [
+            star((0, 0, 0), 1.8, 0.7, 5, color=0.9),
+            {"vertices": [[-2, -2, -0.8], [0.5, -2, 0.8], [0.5, -0.8, 0.8], [-0.8, -0.8, -0.03],
+                          [-0.8, 1.5, -0.03], [-2, 1.5, -0.8]], "color": 0.6},
+            {"vertices": [[-1.2, -1.2, 0.4], [1.7, -1.5, -0.5], [1.4, 1.6, -0.2], [0.2, 0.1, 0.7], [-1.0, 1.4, 0.2]],
+             "color": 0.35},
+        ],
+    })
+
+    # A checkered floor that runs behind the eye: clipped at the near plane.
+    floor = []
+    for i in range(-8, 8):
+        for j in range(-12, 4):
+            shade = 0.85 if (i + j) % 2 == 0 else 0.25
+            floor.append({"vertices": [[i, -1, j], [i + 1, -1, j], [i + 1, -1, j + 1], [i, -1, j + 1]], "color": shade})
+    floor.append({"vertices": [[-20, -1.0, 2.5], [20, -1.0, 2.5], [20, 6, 2.5], [-20, 6, 2.5]], "color": 0.5})
+    write("floor.json", {
+        "width": 480, "height": 320, "background": 0.6,
+        "camera": {"eye": [0.3, 0.2, 1.5], "target": [0, -0.6, -4], "fov": 70, "near": 0.05},
+        "polygons": floor,
+    })
+
+
+if __name__ == "__main__":
+    main()
