@@ -18,7 +18,8 @@ def test_there_are_example_scenes():
 def test_scene_renders(path):
     scene = load_scene(str(path))
     result = render(scene)
-    assert result.image.shape == (scene.height, scene.width, 3)
+    assert result.image.shape == ((scene.height, scene.width) if scene.is_gray
+                                  else (scene.height, scene.width, 3))
     assert np.isfinite(result.image).all()
     seen = np.unique(result.ids)
     assert len(seen[seen >= 0]) >= 3               # several polygons are visible

@@ -21,9 +21,11 @@ import numpy as np
 from halftone.kernel import KernelPolygons
 from halftone.scene import Camera
 
-# A polygon whose 3D area is below this fraction of its squared extent has
-# collinear or repeated points only; one whose plane is within this sine of
-# containing the line of sight is edge-on.  Both project to no area.
+# A polygon with twice its area below this fraction of the sum of its squared
+# edge lengths has collinear or repeated points only; one whose plane passes
+# within this fraction of its distance from the eye (perspective), or whose
+# normal is within this sine of square to the view (orthographic), is
+# edge-on.  Both project to no area.
 DEGENERATE_AREA = 1e-12
 EDGE_ON_SINE = 1e-12
 
@@ -50,10 +52,10 @@ class View:
 
     def to_view(self, points: np.ndarray) -> np.ndarray:
         """World points (n, 3) to view coordinates (xv, yv, zv)."""
-        return (np.asarray(points, dtype=np.float64) - self.eye) @ self.basis.T
+        return _rotate(np.asarray(points, dtype=np.float64).reshape(-1, 3) - self.eye, self.basis)
 
     def direction_to_view(self, vectors: np.ndarray) -> np.ndarray:
-        return np.asarray(vectors, dtype=np.float64) @ self.basis.T
+        return _rotate(np.asarray(vectors, dtype=np.float64).reshape(-1, 3), self.basis)
 
     def project(self, view_points: np.ndarray) -> np.ndarray:
         """View points (n, 3), in front of the near plane, to screen pixels (n, 2)."""
@@ -81,6 +83,17 @@ class View:
             out[:, 1] = q
         out[:, 2] = zv
         return out
+
+
+def _rotate(d: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """Rows of d in the frame's axes, written out rather than a matrix product:
+    BLAS would pick its own summation order and threads, and the same scene
+    must give the same bits on every machine (and this is faster for 3x3)."""
+    out = np.empty_like(d)
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    for k in range(3):
+        out[:, k] = dx * basis[k, 0] + dy * basis[k, 1] + dz * basis[k, 2]
+    return out
 
 
 def make_view(camera: Camera, width: int, height: int) -> View:
@@ -111,6 +124,7 @@ class ScreenPolygons:
     kernel: KernelPolygons
     source_index: np.ndarray   # int64 (n,): scene index of each screen polygon
     normals: np.ndarray        # float64 (n, 3): unit normal in view space
+    plane_h: np.ndarray        # float64 (n,): the plane is normals . X = plane_h in view space
     view: View
     dropped: int               # projections with no area (degenerate or edge-on)
     culled_behind: int         # wholly behind the near plane
@@ -143,10 +157,10 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
     pts, offsets, keep = _rebuild(pts, offsets, counts, new_counts, clipped)
     source_index = np.flatnonzero(keep)
 
-    normals, h, degenerate = _planes(pts, offsets)
+    normals, h, degenerate, centroid = _planes(pts, offsets)
     if view.perspective:
-        extent = np.maximum.reduceat(np.linalg.norm(pts, axis=1), offsets[:-1]) if len(source_index) else np.zeros(0)
-        edge_on = np.abs(h) <= EDGE_ON_SINE * extent
+        # The eye in the polygon's plane: its distance to the plane against its distance to the polygon.
+        edge_on = np.abs(h) <= EDGE_ON_SINE * np.sqrt(np.einsum("ij,ij->i", centroid, centroid))
     else:
         edge_on = np.abs(normals[:, 2]) <= EDGE_ON_SINE
     flat = degenerate | edge_on
@@ -181,11 +195,11 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
         counts_now = np.diff(offsets)
         xy = xy[np.repeat(finite, counts_now)]
         offsets = np.concatenate([[0], np.cumsum(counts_now[finite])]).astype(np.int64)
-        normals, planes, source_index = normals[finite], planes[finite], source_index[finite]
+        normals, h, planes, source_index = normals[finite], h[finite], planes[finite], source_index[finite]
 
     return ScreenPolygons(
         kernel=KernelPolygons(xy=np.ascontiguousarray(xy), offsets=offsets, planes=planes),
-        source_index=source_index, normals=normals, view=view,
+        source_index=source_index, normals=normals, plane_h=h, view=view,
         dropped=dropped, culled_behind=culled_behind, culled_outside=culled_outside)
 
 
@@ -232,34 +246,37 @@ def _planes(pts, offsets):
     """Unit normals (Newell's method), plane offsets h (n . X = h) and a degenerate flag."""
     n = len(offsets) - 1
     if n == 0:
-        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=bool)
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=bool), np.zeros((0, 3))
+    starts = offsets[:-1]
     nxt = np.arange(1, len(pts) + 1)
-    nxt[offsets[1:] - 1] = offsets[:-1]
-    a, b = pts, pts[nxt]
-    terms = np.stack([(a[:, 1] - b[:, 1]) * (a[:, 2] + b[:, 2]),
-                      (a[:, 2] - b[:, 2]) * (a[:, 0] + b[:, 0]),
-                      (a[:, 0] - b[:, 0]) * (a[:, 1] + b[:, 1])], axis=1)
-    normal = np.add.reduceat(terms, offsets[:-1], axis=0)
-    lo = np.minimum.reduceat(pts, offsets[:-1], axis=0)
-    hi = np.maximum.reduceat(pts, offsets[:-1], axis=0)
-    extent2 = np.max(hi - lo, axis=1) ** 2
-    length = np.linalg.norm(normal, axis=1)
-    small = length <= DEGENERATE_AREA * extent2
+    nxt[offsets[1:] - 1] = starts
+    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    x2, y2, z2 = x[nxt], y[nxt], z[nxt]
+    dx, dy, dz = x - x2, y - y2, z - z2
+    normal = np.empty((n, 3))
+    normal[:, 0] = np.add.reduceat(dy * (z + z2), starts)
+    normal[:, 1] = np.add.reduceat(dz * (x + x2), starts)
+    normal[:, 2] = np.add.reduceat(dx * (y + y2), starts)
+    # Twice the area against the sum of squared edge lengths: scale-free, and
+    # zero for collinear or repeated points.
+    edges2 = np.add.reduceat(dx * dx + dy * dy + dz * dz, starts)
+    length = np.sqrt(np.einsum("ij,ij->i", normal, normal))
+    small = length <= DEGENERATE_AREA * edges2
     # Newell's normal cancels for outlines that cross themselves (a bow tie):
     # take the largest fan cross product there instead.
-    for k in np.flatnonzero(small & (extent2 > 0)):
+    for k in np.flatnonzero(small & (edges2 > 0)):
         poly = pts[offsets[k]:offsets[k + 1]]
         cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
         best = cross[np.argmax(np.linalg.norm(cross, axis=1))]
         normal[k] = best
         length[k] = np.linalg.norm(best)
-    degenerate = length <= DEGENERATE_AREA * extent2
+    degenerate = length <= DEGENERATE_AREA * edges2
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = normal / length[:, None]
     unit[degenerate] = (0.0, 0.0, 1.0)
-    centroid = np.add.reduceat(pts, offsets[:-1], axis=0) / np.diff(offsets)[:, None]
+    centroid = np.add.reduceat(pts, starts, axis=0) / np.diff(offsets)[:, None]
     h = np.einsum("ij,ij->i", unit, centroid)
-    return unit, h, degenerate
+    return unit, h, degenerate, centroid
 
 
 def _depth_planes(normals, h, view: View) -> np.ndarray:

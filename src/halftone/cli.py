@@ -85,7 +85,7 @@ def render_command(scene, output, ids_path, width, height, stats_path):
         raise BadInput(str(e)) from None
 
     t0 = time.perf_counter()
-    png = encode_png(to_uint8(result.image, result.gray))
+    png = encode_png(to_uint8(result.image))
     if ids_path:
         buffer = io.BytesIO()
         np.save(buffer, result.ids)

@@ -9,10 +9,9 @@ import numpy as np
 from PIL import Image
 
 
-def to_uint8(image: np.ndarray, gray: bool) -> np.ndarray:
-    """Float picture in [0, 1] (h, w, 3) to 8-bit, one channel when gray."""
-    data = image[..., 0] if gray else image
-    return np.rint(np.clip(data, 0.0, 1.0) * 255.0).astype(np.uint8)
+def to_uint8(image: np.ndarray) -> np.ndarray:
+    """Float picture in [0, 1], (h, w) gray or (h, w, 3) RGB, to 8-bit."""
+    return np.rint(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
 def encode_png(pixels: np.ndarray) -> bytes:

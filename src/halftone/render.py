@@ -29,10 +29,9 @@ class RenderOptions:
 
 @dataclass(frozen=True)
 class RenderResult:
-    image: np.ndarray            # float64 (h, w, 3) in [0, 1]
+    image: np.ndarray            # float64 in [0, 1]: (h, w) when gray, else (h, w, 3)
     ids: np.ndarray              # int32 (h, w): scene index of the polygon seen at each pixel centre, -1 none
     display_file: DisplayFile
-    gray: bool                   # every colour is a gray: write one channel
     stats: dict = field(default_factory=dict)
 
 
@@ -88,4 +87,4 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         "time_s": times,
     }
     return RenderResult(image=image, ids=ids, display_file=DisplayFile(scene_entries, width, height),
-                        gray=scene.is_gray, stats=stats)
+                        stats=stats)

@@ -51,11 +51,14 @@ import numpy as np
 
 __all__ = ["ZScene", "prepare", "rasterise", "zbuffer_ids"]
 
-# Upper bounds on the work done per chunk.  Chunks of this size keep every
-# temporary array at a few MB (fresh large allocations are expensive here:
-# each one page-faults), while the per-chunk Python overhead stays small.
-_SPAN_CHUNK = 1 << 16
-_FRAG_CHUNK = 1 << 18
+# Upper bounds on the work done per chunk.  They keep every temporary array
+# small (tens to hundreds of kB): such arrays are recycled by the allocator
+# and stay in cache, whereas every fresh multi-MB temporary costs a page
+# fault per 4 kB, which on small VMs costs more than the arithmetic.  The
+# per-chunk Python overhead stays small against the work per chunk.
+_TRI_BLOCK = 1 << 13
+_SPAN_CHUNK = 1 << 15
+_FRAG_CHUNK = 1 << 16
 
 # word order of a uint64 seen as two uint32: (low word, high word)
 _LO, _HI = (0, 1) if sys.byteorder == "little" else (1, 0)
@@ -75,7 +78,7 @@ _DEFAULT_CAMERA = {
 class ZScene:
     """A scene reduced to what the z-buffer needs (already parsed)."""
 
-    pts: np.ndarray        # (3, 3*T) world coordinates: pts[c, k*T + t] is
+    pts: np.ndarray        # (3, 3, T) world coordinates: pts[c, k, t] is
                            # coordinate c of vertex k of triangle t
     tri_poly: np.ndarray   # (T,) int64 polygon index of each triangle
     width: int
@@ -134,7 +137,7 @@ def prepare(scene: dict) -> ZScene:
         tris = np.zeros((0, 3, 3))
         tri_poly = np.zeros(0, dtype=np.int64)
     # structure-of-arrays layout: every later step reads contiguous rows
-    pts = np.ascontiguousarray(tris.transpose(2, 1, 0)).reshape(3, -1)
+    pts = np.ascontiguousarray(tris.transpose(2, 1, 0))
     return ZScene(
         pts=pts, tri_poly=tri_poly,
         width=width, height=height, eye=eye, basis=basis,
@@ -144,15 +147,16 @@ def prepare(scene: dict) -> ZScene:
     )
 
 
-def _transform(zs: ZScene):
-    """World triangles -> screen x, y and the interpolated depth quantity w.
+def _transform(zs: ZScene, t0: int, t1: int):
+    """World triangles t0..t1-1 -> screen x, y and the depth quantity w.
 
-    Returns three (3, T) arrays (row k = vertex k of every triangle).  For
+    Returns three (3, B) arrays (row k = vertex k of every triangle).  For
     perspective ``w = 1/zv`` (affine in screen space); for orthographic
     ``w = zv``.
     """
     W, H = zs.width, zs.height
-    view = zs.basis.T @ zs.pts
+    B = t1 - t0
+    view = zs.basis.T @ zs.pts[:, :, t0:t1].reshape(3, 3 * B)
     view -= (zs.basis.T @ zs.eye)[:, None]
     xv, yv, zv = view[0], view[1], view[2]
     if zv.size:
@@ -173,8 +177,7 @@ def _transform(zs: ZScene):
     xv += W * 0.5
     yv *= -k
     yv += H * 0.5
-    T = zs.pts.shape[1] // 3
-    return xv.reshape(3, T), yv.reshape(3, T), w.reshape(3, T)
+    return xv.reshape(3, B), yv.reshape(3, B), w.reshape(3, B)
 
 
 def _edge(xs, ys, xe, ye):
@@ -188,7 +191,7 @@ def _edge(xs, ys, xe, ye):
     return m, xs - m * ys
 
 
-def _setup(zs: ZScene, sx, sy, w):
+def _setup(zs: ZScene, t0: int, sx, sy, w):
     """Per-triangle edge/depth equations, split into two trapezoids.
 
     Vertices are sorted by screen y (a top, b middle, c bottom).  Rows whose
@@ -203,7 +206,8 @@ def _setup(zs: ZScene, sx, sy, w):
     Returns ``(common, halves)``: ``common`` holds per-triangle columns
     ``mA``, ``qA`` (long edge), ``pa``, ``c0``, ``cr`` (depth: the depth
     quantity at pixel index ``pix = i*W + j`` on row i is
-    ``pa*pix + c0 + cr*i``) and ``poly``; ``halves`` is a list of two dicts
+    ``pa*pix + c0 + cr*i``) and ``poly`` (polygon index + 1, so that
+    0 can mean "nothing"); ``halves`` is a list of two dicts
     (top, bottom) with ``row0``, ``nrows``, ``mS``, ``qS``.
     """
     W, H = zs.width, zs.height
@@ -266,7 +270,7 @@ def _setup(zs: ZScene, sx, sy, w):
     n_top = np.maximum(top_end - ra + 1.0, 0.0).astype(np.int64)
     n_bot = np.maximum(rc - bot_start + 1.0, 0.0).astype(np.int64)
     common = {"mA": mA, "qA": qA, "pa": pa, "c0": c0, "cr": cr,
-              "poly": zs.tri_poly[idx].astype(np.uint32)}
+              "poly": (zs.tri_poly[t0 + idx] + 1).astype(np.uint32)}
     halves = [
         {"row0": ra.astype(np.int64), "nrows": n_top, "mS": m1, "qS": q1},
         {"row0": bot_start.astype(np.int64), "nrows": n_bot,
@@ -291,9 +295,16 @@ def _chunks(cum: np.ndarray, size: int):
 
 
 def rasterise(zs: ZScene, timings: Optional[dict] = None,
+              tri_block: int = _TRI_BLOCK,
               span_chunk: int = _SPAN_CHUNK,
               frag_chunk: int = _FRAG_CHUNK) -> np.ndarray:
     """Z-buffer a prepared scene; returns the int32 (H, W) ids map.
+
+    Triangles go through transform, setup and rasterisation in blocks of
+    ``tri_block``; each block's spans are cut into groups of about
+    ``span_chunk`` rows, and each group's fragments into chunks of about
+    ``frag_chunk``.  The sizes only bound the temporaries; the result does
+    not depend on them.
 
     If ``timings`` is a dict, the seconds spent in each phase are stored in
     it under ``transform``, ``setup``, ``raster``, ``resolve`` and
@@ -303,92 +314,97 @@ def rasterise(zs: ZScene, timings: Optional[dict] = None,
     t_start = clock()
     W, H = zs.width, zs.height
     persp = zs.perspective
-    sx, sy, w = _transform(zs)
-    t1 = clock()
-    common, halves = _setup(zs, sx, sy, w)
-    del sx, sy, w
-    t2 = clock()
-    t_setup = t2 - t1
-    t_raster = 0.0
-    t_resolve = 0.0
-
-    buf = np.zeros(W * H, dtype=np.uint64)
+    T = zs.pts.shape[2]
+    t_transform = t_setup = t_raster = t_resolve = 0.0
     rep = np.repeat
-    groups = [(half, g0, g1) for half in halves
-              for g0, g1 in _chunks(np.cumsum(half["nrows"]), span_chunk)]
-    for half, g0, g1 in groups:
+    buf = np.zeros(W * H, dtype=np.uint64)
+    t_resolve += clock() - t_start
+
+    for b0 in range(0, T, tri_block):
+        b1 = min(T, b0 + tri_block)
         tA = clock()
-        # --- one span per (trapezoid, row) ---
-        nr = half["nrows"][g0:g1]
-        ns = int(nr.sum())
-        if ns == 0:
-            continue
-        first = np.cumsum(nr)
-        first -= nr
-        rows = np.arange(ns, dtype=np.int64)
-        rows += rep(half["row0"][g0:g1] - first, nr)
-        y = rows + 0.5
-        xa = rep(common["mA"][g0:g1], nr) * y
-        xa += rep(common["qA"][g0:g1], nr)
-        xs = rep(half["mS"][g0:g1], nr) * y
-        xs += rep(half["qS"][g0:g1], nr)
-        # pixel centres j + .5 in [lo, hi], clipped to the image
-        lo = np.minimum(xa, xs)
-        hi = np.maximum(xa, xs, out=xa)
-        lo -= 0.5
-        np.ceil(lo, out=lo)
-        np.maximum(lo, 0.0, out=lo)
-        hi -= 0.5
-        np.floor(hi, out=hi)
-        np.minimum(hi, W - 1.0, out=hi)
-        cstart = lo.astype(np.int64)
-        length = hi.astype(np.int64)
-        length -= cstart
-        length += 1
-        np.maximum(length, 0, out=length)
-        base = rows * W
-        base += cstart
-        pa = rep(common["pa"][g0:g1], nr)
-        cst = rep(common["cr"][g0:g1], nr) * rows
-        cst += rep(common["c0"][g0:g1], nr)
-        poly = rep(common["poly"][g0:g1], nr)
+        sx, sy, w = _transform(zs, b0, b1)
         tB = clock()
-        t_setup += tB - tA
-        # --- fragments, in chunks of about frag_chunk ---
-        for s0, s1 in _chunks(np.cumsum(length), frag_chunk):
-            tC = clock()
-            L = length[s0:s1]
-            n = int(L.sum())
-            if n == 0:
-                continue
-            start = np.cumsum(L)
-            start -= L
-            pix = np.arange(n, dtype=np.int64)
-            pix += rep(base[s0:s1] - start, L)
-            wf = rep(pa[s0:s1], L)
-            wf *= pix
-            wf += rep(cst[s0:s1], L)
-            # key = (float32 bits of depth quantity) << 32 | polygon index,
-            # assembled in place as two uint32 words
-            kk = np.empty((n, 2), dtype=np.uint32)
-            kk.view(np.float32)[:, _HI] = wf
-            if not persp:
-                np.invert(kk[:, _HI], out=kk[:, _HI])
-            kk[:, _LO] = rep(poly[s0:s1], L)
-            key = kk.view(np.uint64).reshape(n)
-            tD = clock()
-            np.maximum.at(buf, pix, key)
-            tE = clock()
-            t_raster += tD - tC
-            t_resolve += tE - tD
+        common, halves = _setup(zs, b0, sx, sy, w)
+        del sx, sy, w
+        tC = clock()
+        t_transform += tB - tA
+        t_setup += tC - tB
+        for half in halves:
+            for g0, g1 in _chunks(np.cumsum(half["nrows"]), span_chunk):
+                tA = clock()
+                # --- one span per (trapezoid, row) ---
+                nr = half["nrows"][g0:g1]
+                ns = int(nr.sum())
+                if ns == 0:
+                    continue
+                first = np.cumsum(nr)
+                first -= nr
+                rows = np.arange(ns, dtype=np.int64)
+                rows += rep(half["row0"][g0:g1] - first, nr)
+                y = rows + 0.5
+                xa = rep(common["mA"][g0:g1], nr) * y
+                xa += rep(common["qA"][g0:g1], nr)
+                xs = rep(half["mS"][g0:g1], nr) * y
+                xs += rep(half["qS"][g0:g1], nr)
+                # pixel centres j + .5 in [lo, hi], clipped to the image
+                lo = np.minimum(xa, xs)
+                hi = np.maximum(xa, xs, out=xa)
+                lo -= 0.5
+                np.ceil(lo, out=lo)
+                np.maximum(lo, 0.0, out=lo)
+                hi -= 0.5
+                np.floor(hi, out=hi)
+                np.minimum(hi, W - 1.0, out=hi)
+                cstart = lo.astype(np.int64)
+                length = hi.astype(np.int64)
+                length -= cstart
+                length += 1
+                np.maximum(length, 0, out=length)
+                base = rows * W
+                base += cstart
+                pa = rep(common["pa"][g0:g1], nr)
+                cst = rep(common["cr"][g0:g1], nr) * rows
+                cst += rep(common["c0"][g0:g1], nr)
+                poly = rep(common["poly"][g0:g1], nr)
+                tB = clock()
+                t_setup += tB - tA
+                # --- fragments, in chunks of about frag_chunk ---
+                for s0, s1 in _chunks(np.cumsum(length), frag_chunk):
+                    tC = clock()
+                    L = length[s0:s1]
+                    n = int(L.sum())
+                    if n == 0:
+                        continue
+                    start = np.cumsum(L)
+                    start -= L
+                    pix = np.arange(n, dtype=np.int64)
+                    pix += rep(base[s0:s1] - start, L)
+                    wf = rep(pa[s0:s1], L)
+                    wf *= pix
+                    wf += rep(cst[s0:s1], L)
+                    # key = (float32 bits of the depth quantity) << 32
+                    #       | (polygon index + 1), built as two uint32 words
+                    kk = np.empty((n, 2), dtype=np.uint32)
+                    kk.view(np.float32)[:, _HI] = wf
+                    if not persp:
+                        np.invert(kk[:, _HI], out=kk[:, _HI])
+                    kk[:, _LO] = rep(poly[s0:s1], L)
+                    key = kk.view(np.uint64).reshape(n)
+                    tD = clock()
+                    np.maximum.at(buf, pix, key)
+                    tE = clock()
+                    t_raster += tD - tC
+                    t_resolve += tE - tD
     tF = clock()
+    # low word = polygon index + 1 (0 where nothing was drawn)
     ids = buf.view(np.uint32)[_LO::2].astype(np.int32)
-    ids[buf == 0] = -1
+    ids -= 1
     ids = ids.reshape(H, W)
     tG = clock()
     t_resolve += tG - tF
     if timings is not None:
-        timings.update(transform=t1 - t_start, setup=t_setup,
+        timings.update(transform=t_transform, setup=t_setup,
                        raster=t_raster, resolve=t_resolve,
                        total=tG - t_start)
     return ids

@@ -1,0 +1,364 @@
+"""Benchmark: the Warnock renderer against a vectorised numpy z-buffer.
+
+Usage::
+
+    python -m halftone.bench [--sizes 512,2048] [--repeat 3] [--out DIR]
+                             [--scenes few_large,cubes,...] [--zbuffer-only]
+
+Every scene of :func:`halftone.bench_scenes.suite` is rendered at each size
+(square images), and ``mesh_100k`` also at 1024x1024.  For each scene and
+size, the best of ``--repeat`` runs is kept; the renderer and the z-buffer
+are run alternately in the same process so both see the same machine load.
+
+Reported per scene and size:
+
+* the renderer's phase times ``geometry``, ``kernel``, ``scan`` (from
+  ``result.stats["time_s"]``), the squares it visited
+  (``sum(stats["squares_per_level"])``) and its ``classification_tests``;
+* the z-buffer time (transform + rasterise + resolve, the dict-to-array
+  parse excluded; see :mod:`halftone.zbuffer`);
+* ``ratio`` = (kernel + scan) / z-buffer, both best-of-N from this run;
+* ``agree`` = fraction of pixels whose ids equal the z-buffer's, and
+  ``mis_int`` = number of differing pixels that are *not* next to an edge
+  in the z-buffer's map (3x3 neighbourhood all one id): those are worth a
+  look, the others are edge pixels that may go either way.
+
+Then three targets: few_large kernel time 2048 vs 512 (well under 16x),
+mesh_100k kernel + scan at 1024x1024 (< 0.25 s), and ``load_scene`` of
+mesh_100k as a JSON file vs ``json.load`` of the same file (<= 1.5x).
+
+The table is printed and written to ``--out`` (default ``bench-out/``) as
+``bench.txt``, ``bench.csv`` (one row per scene and size) and
+``summary.csv`` (the targets).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import gc
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from . import bench_scenes, zbuffer
+
+EXTRA = [("mesh_100k", 1024)]
+TARGET_FEW_LARGE_KERNEL_RATIO = 16.0     # "well under" this
+TARGET_MESH100K_1024_S = 0.25
+TARGET_LOAD_RATIO = 1.5
+
+COLUMNS = [
+    "scene", "width", "height", "polygons",
+    "geometry_s", "kernel_s", "scan_s", "squares", "classification_tests",
+    "zbuffer_s", "zb_transform_s", "zb_setup_s", "zb_raster_s",
+    "zb_resolve_s", "ratio", "agree", "mis_int",
+]
+
+
+def _timed(fn):
+    """Run fn() with the garbage collector out of the way; return
+    (result, seconds)."""
+    gc.collect()
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        out = fn()
+        dt = time.perf_counter() - t0
+    finally:
+        if was:
+            gc.enable()
+    return out, dt
+
+
+def _interior_mismatches(ids: np.ndarray, ref: np.ndarray) -> int:
+    """Differing pixels whose 3x3 neighbourhood in ``ref`` is one id."""
+    diff = ids != ref
+    if not diff.any():
+        return 0
+    H, W = ref.shape
+    p = np.pad(ref, 1, mode="edge")
+    uniform = np.ones_like(diff)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            uniform &= p[dy:dy + H, dx:dx + W] == ref
+    return int((diff & uniform).sum())
+
+
+def _fmt_ms(v) -> str:
+    return "n/a" if v is None else f"{v * 1000:.1f}"
+
+
+def _fmt(v, spec="") -> str:
+    if v is None:
+        return "n/a"
+    return format(v, spec)
+
+
+def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
+    """Benchmark one scene at one size; returns one table row."""
+    scene = bench_scenes.SCENES[name](size, size)
+    zs = zbuffer.prepare(scene)
+    row: Dict[str, object] = {c: None for c in COLUMNS}
+    row.update(scene=name, width=size, height=size,
+               polygons=len(scene["polygons"]))
+
+    hscene = None
+    if renderer is not None:
+        parse_scene, render, RenderOptions = renderer
+        hscene = parse_scene(scene, source=f"<bench {name}>")
+        opts = RenderOptions(width=size, height=size)
+
+    best_zb = None
+    best_h: Dict[str, float] = {}
+    best_ks = None
+    result = None
+    zb_ids = None
+    for _ in range(repeat):
+        if hscene is not None:
+            result, _ = _timed(lambda: render(hscene, opts))
+            ts = result.stats.get("time_s", {})
+            for k in ("geometry", "kernel", "scan"):
+                if k in ts:
+                    best_h[k] = min(best_h.get(k, math.inf), float(ts[k]))
+            ks = float(ts.get("kernel", 0.0)) + float(ts.get("scan", 0.0))
+            best_ks = ks if best_ks is None else min(best_ks, ks)
+        tm: dict = {}
+        zb_ids, _ = _timed(lambda: zbuffer.rasterise(zs, tm))
+        if best_zb is None or tm["total"] < best_zb["total"]:
+            best_zb = tm
+
+    row.update(zbuffer_s=best_zb["total"],
+               zb_transform_s=best_zb["transform"],
+               zb_setup_s=best_zb["setup"],
+               zb_raster_s=best_zb["raster"],
+               zb_resolve_s=best_zb["resolve"])
+    if result is not None:
+        st = result.stats
+        row.update(geometry_s=best_h.get("geometry"),
+                   kernel_s=best_h.get("kernel"),
+                   scan_s=best_h.get("scan"))
+        spl = st.get("squares_per_level")
+        row["squares"] = int(sum(spl)) if spl is not None else None
+        ct = st.get("classification_tests")
+        row["classification_tests"] = int(ct) if ct is not None else None
+        if best_ks is not None and best_zb["total"] > 0:
+            row["ratio"] = best_ks / best_zb["total"]
+        ids = np.asarray(result.ids)
+        if ids.shape == zb_ids.shape:
+            row["agree"] = float(np.mean(ids == zb_ids))
+            row["mis_int"] = _interior_mismatches(ids, zb_ids)
+        else:
+            row["agree"] = 0.0
+    return row
+
+
+def bench_load(repeat: int, load_scene, size: int = 1024) -> dict:
+    """load_scene(path) vs json.load on mesh_100k written to a temp file."""
+    scene = bench_scenes.mesh_100k(size, size)
+    fd, path = tempfile.mkstemp(prefix="halftone-bench-", suffix=".json")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(scene, f)
+        nbytes = os.path.getsize(path)
+        del scene
+
+        def jl():
+            with open(path, "rb") as f:
+                return json.load(f)
+
+        t_json = min(_timed(jl)[1] for _ in range(repeat))
+        t_load = None
+        if load_scene is not None:
+            t_load = min(_timed(lambda: load_scene(path))[1]
+                         for _ in range(repeat))
+    finally:
+        os.unlink(path)
+    return {"bytes": nbytes, "json_s": t_json, "load_s": t_load,
+            "ratio": None if t_load is None else t_load / t_json}
+
+
+def _table(rows: List[dict]) -> str:
+    head = ["scene", "size", "polys", "geom ms", "kernel ms", "scan ms",
+            "squares", "class tests", "zbuf ms", "ratio", "agree",
+            "mis_int"]
+    body = []
+    for r in rows:
+        body.append([
+            r["scene"], f"{r['width']}x{r['height']}", str(r["polygons"]),
+            _fmt_ms(r["geometry_s"]), _fmt_ms(r["kernel_s"]),
+            _fmt_ms(r["scan_s"]), _fmt(r["squares"]),
+            _fmt(r["classification_tests"]), _fmt_ms(r["zbuffer_s"]),
+            _fmt(r["ratio"], ".3f"), _fmt(r["agree"], ".5f"),
+            _fmt(r["mis_int"]),
+        ])
+    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h)
+              for i, h in enumerate(head)]
+    lines = ["  ".join(h.rjust(w) if i > 1 else h.ljust(w)
+                       for i, (h, w) in enumerate(zip(head, widths)))]
+    lines.append("  ".join("-" * w for w in widths))
+    for b in body:
+        lines.append("  ".join(c.rjust(w) if i > 1 else c.ljust(w)
+                               for i, (c, w) in enumerate(zip(b, widths))))
+    return "\n".join(lines)
+
+
+def _zb_table(rows: List[dict]) -> str:
+    lines = ["z-buffer phases (ms, best total of the repeats):",
+             f"{'scene':<10}  {'size':>9}  {'transform':>9}  {'setup':>7}"
+             f"  {'raster':>7}  {'resolve':>7}  {'total':>7}"]
+    for r in rows:
+        lines.append(
+            f"{r['scene']:<10}  {str(r['width']) + 'x' + str(r['height']):>9}"
+            f"  {r['zb_transform_s'] * 1000:9.1f}"
+            f"  {r['zb_setup_s'] * 1000:7.1f}  {r['zb_raster_s'] * 1000:7.1f}"
+            f"  {r['zb_resolve_s'] * 1000:7.1f}  {r['zbuffer_s'] * 1000:7.1f}")
+    return "\n".join(lines)
+
+
+def _summary(rows: List[dict], load: Optional[dict]) -> List[dict]:
+    def find(name, size):
+        for r in rows:
+            if r["scene"] == name and r["width"] == size:
+                return r
+        return None
+
+    out = []
+    a, b = find("few_large", 512), find("few_large", 2048)
+    v = None
+    if a and b and a["kernel_s"] and b["kernel_s"] is not None:
+        v = b["kernel_s"] / a["kernel_s"]
+    out.append({"metric": "few_large kernel time 2048 / 512", "value": v,
+                "target": f"< {TARGET_FEW_LARGE_KERNEL_RATIO:g} (well under)",
+                "ok": None if v is None
+                else v < TARGET_FEW_LARGE_KERNEL_RATIO})
+    m = find("mesh_100k", 1024)
+    v = None
+    if m and m["kernel_s"] is not None:
+        v = m["kernel_s"] + (m["scan_s"] or 0.0)
+    out.append({"metric": "mesh_100k 1024x1024 kernel+scan s", "value": v,
+                "target": f"< {TARGET_MESH100K_1024_S:g}",
+                "ok": None if v is None else v < TARGET_MESH100K_1024_S})
+    if m:
+        out.append({"metric": "mesh_100k 1024x1024 zbuffer s",
+                    "value": m["zbuffer_s"], "target": "", "ok": None})
+    if load is not None:
+        out.append({"metric": "mesh_100k json.load s",
+                    "value": load["json_s"],
+                    "target": f"({load['bytes'] / 1e6:.1f} MB file)",
+                    "ok": None})
+        out.append({"metric": "mesh_100k load_scene s",
+                    "value": load["load_s"], "target": "", "ok": None})
+        v = load["ratio"]
+        out.append({"metric": "mesh_100k load_scene / json.load",
+                    "value": v, "target": f"<= {TARGET_LOAD_RATIO:g}",
+                    "ok": None if v is None else v <= TARGET_LOAD_RATIO})
+    return out
+
+
+def _summary_text(summary: List[dict]) -> str:
+    w = max(len(s["metric"]) for s in summary)
+    lines = []
+    for s in summary:
+        ok = {None: "", True: "PASS", False: "FAIL"}[s["ok"]]
+        lines.append(f"{s['metric']:<{w}}  {_fmt(s['value'], '.4g'):>9}  "
+                     f"{s['target']:<16} {ok}".rstrip())
+    return "\n".join(lines)
+
+
+def _load_renderer():
+    from .render import RenderOptions, render
+    from .scene import load_scene, parse_scene
+    return (parse_scene, render, RenderOptions), load_scene
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="halftone bench",
+        description="Benchmark the Warnock renderer against a numpy "
+                    "z-buffer on the bench suite.")
+    ap.add_argument("--sizes", default="512,2048",
+                    help="comma-separated square image sizes "
+                         "(default 512,2048; mesh_100k is also run at 1024)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="repeats per measurement, best is kept (default 3)")
+    ap.add_argument("--out", default="bench-out",
+                    help="directory for bench.txt, bench.csv, summary.csv")
+    ap.add_argument("--scenes", default=",".join(bench_scenes.SCENES),
+                    help="comma-separated subset of the suite")
+    ap.add_argument("--zbuffer-only", action="store_true",
+                    help="time the z-buffer alone (no renderer needed)")
+    args = ap.parse_args(argv)
+
+    try:
+        sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
+    except ValueError:
+        ap.error(f"bad --sizes {args.sizes!r}")
+    if not sizes or min(sizes) <= 0:
+        ap.error("--sizes must be positive integers")
+    if args.repeat < 1:
+        ap.error("--repeat must be >= 1")
+    names = [s.strip() for s in args.scenes.split(",") if s.strip()]
+    for n in names:
+        if n not in bench_scenes.SCENES:
+            ap.error(f"unknown scene {n!r}; "
+                     f"choose from {', '.join(bench_scenes.SCENES)}")
+
+    renderer = load_scene = None
+    if not args.zbuffer_only:
+        renderer, load_scene = _load_renderer()
+
+    jobs = [(n, s) for n in names for s in sizes]
+    for n, s in EXTRA:
+        if n in names and (n, s) not in jobs:
+            jobs.append((n, s))
+    jobs.sort(key=lambda j: (names.index(j[0]), j[1]))
+
+    t_all = time.perf_counter()
+    rows = []
+    for n, s in jobs:
+        print(f"... {n} {s}x{s}", file=sys.stderr, flush=True)
+        rows.append(bench_one(n, s, args.repeat, renderer))
+    load = None
+    if "mesh_100k" in names:
+        print("... load_scene vs json.load (mesh_100k)", file=sys.stderr,
+              flush=True)
+        load = bench_load(args.repeat, load_scene)
+    summary = _summary(rows, load)
+    elapsed = time.perf_counter() - t_all
+
+    text = "\n\n".join([
+        f"halftone bench: best of {args.repeat}, ratio = (kernel+scan) / "
+        f"zbuffer, agree = fraction of pixels equal to the z-buffer ids",
+        _table(rows),
+        _zb_table(rows),
+        _summary_text(summary),
+        f"bench wall time {elapsed:.1f} s",
+    ]) + "\n"
+    print(text, end="")
+
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "bench.txt"), "w") as f:
+        f.write(text)
+    with open(os.path.join(args.out, "bench.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=COLUMNS)
+        wr.writeheader()
+        for r in rows:
+            wr.writerow({k: ("" if v is None else v) for k, v in r.items()})
+    with open(os.path.join(args.out, "summary.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=["metric", "value", "target", "ok"])
+        wr.writeheader()
+        for s in summary:
+            wr.writerow({k: ("" if v is None else v) for k, v in s.items()})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
