@@ -18,8 +18,9 @@ Reported per scene and size:
 * the z-buffer time (transform + rasterise + resolve, the dict-to-array
   parse excluded; see :mod:`halftone.zbuffer`);
 * ``ratio`` = (kernel + scan) / z-buffer, both best-of-N from this run;
-* ``agree`` = fraction of pixels whose ids equal the z-buffer's, and
-  ``mis_int`` = number of differing pixels that are *not* next to an edge
+* ``agree`` = fraction of pixels whose ids equal the z-buffer's,
+  ``mismatch`` = number of pixels that differ, and
+  ``mis_int`` = how many of those are *not* next to an edge
   in the z-buffer's map (3x3 neighbourhood all one id): those are worth a
   look, the others are edge pixels that may go either way.
 
@@ -58,7 +59,7 @@ COLUMNS = [
     "scene", "width", "height", "polygons",
     "geometry_s", "kernel_s", "scan_s", "squares", "classification_tests",
     "zbuffer_s", "zb_transform_s", "zb_setup_s", "zb_raster_s",
-    "zb_resolve_s", "ratio", "agree", "mis_int",
+    "zb_resolve_s", "ratio", "agree", "mismatch", "mis_int",
 ]
 
 
@@ -154,6 +155,7 @@ def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
         ids = np.asarray(result.ids)
         if ids.shape == zb_ids.shape:
             row["agree"] = float(np.mean(ids == zb_ids))
+            row["mismatch"] = int(np.count_nonzero(ids != zb_ids))
             row["mis_int"] = _interior_mismatches(ids, zb_ids)
         else:
             row["agree"] = 0.0
@@ -188,7 +190,7 @@ def bench_load(repeat: int, load_scene, size: int = 1024) -> dict:
 def _table(rows: List[dict]) -> str:
     head = ["scene", "size", "polys", "geom ms", "kernel ms", "scan ms",
             "squares", "class tests", "zbuf ms", "ratio", "agree",
-            "mis_int"]
+            "mismatch", "mis_int"]
     body = []
     for r in rows:
         body.append([
@@ -196,8 +198,8 @@ def _table(rows: List[dict]) -> str:
             _fmt_ms(r["geometry_s"]), _fmt_ms(r["kernel_s"]),
             _fmt_ms(r["scan_s"]), _fmt(r["squares"]),
             _fmt(r["classification_tests"]), _fmt_ms(r["zbuffer_s"]),
-            _fmt(r["ratio"], ".3f"), _fmt(r["agree"], ".5f"),
-            _fmt(r["mis_int"]),
+            _fmt(r["ratio"], ".3f"), _fmt(r["agree"], ".6f"),
+            _fmt(r["mismatch"]), _fmt(r["mis_int"]),
         ])
     widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h)
               for i, h in enumerate(head)]
@@ -322,6 +324,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     jobs.sort(key=lambda j: (names.index(j[0]), j[1]))
 
     t_all = time.perf_counter()
+    # warm-up: one-time costs (library loading, first calls into numpy's
+    # loops) are not charged to the first scene measured
+    warm = bench_scenes.cubes(64, 64)
+    zbuffer.zbuffer_ids(warm)
+    if renderer is not None:
+        renderer[1](renderer[0](warm), renderer[2](width=64, height=64))
     rows = []
     for n, s in jobs:
         print(f"... {n} {s}x{s}", file=sys.stderr, flush=True)
@@ -336,7 +344,8 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     text = "\n\n".join([
         f"halftone bench: best of {args.repeat}, ratio = (kernel+scan) / "
-        f"zbuffer, agree = fraction of pixels equal to the z-buffer ids",
+        f"zbuffer, agree = fraction of pixels equal to the z-buffer ids, "
+        f"mismatch = pixels that differ, mis_int = of those, not at an edge",
         _table(rows),
         _zb_table(rows),
         _summary_text(summary),
