@@ -21,12 +21,19 @@
  * without being restored.  Part 1 grows by pushing; when polygons hidden
  * behind the front surrounder are shelved, the survivors are copied to the
  * top of the stack, so the parent's part 1 is untouched for the brothers. */
+/* An entry of parts 2 and 3: the polygon with its bounding box, rounded
+ * outwards to float, kept beside it so the classification loop reads the
+ * list in order instead of chasing indices into a second array. */
+typedef struct item {
+    float x_min, y_min, x_max, y_max;
+    int32_t k;
+} item;
+
 typedef struct subdivision {
     const double *xy;
     const int64_t *offsets;
     const double *planes;
-    const double *bbox;       /* [n][4] */
-    int32_t *list;            /* [n]    parts 2 and 3 */
+    item *list;               /* [n]    parts 2 and 3 */
     int32_t *surround;        /* [surround_capacity] part 1 stack */
     int64_t surround_capacity;
     int32_t width, height;
@@ -61,7 +68,7 @@ static int options_valid(const ht_options *o)
         && o->width <= HT_MAX_SIDE && o->height <= HT_MAX_SIDE;
 }
 
-/* Layout of the scratch block: bbox doubles first (alignment), then lists. */
+/* Layout of the scratch block: the item list, then the surrounder stack. */
 static size_t surround_capacity(int64_t n, int32_t levels)
 {
     /* Along one root-to-pixel path each polygon is pushed as a new surrounder
@@ -75,8 +82,20 @@ size_t ht_subdivide_scratch_size(int64_t n_polygons, const ht_options *options)
     int32_t root;
     const int32_t levels = root_levels(options->width, options->height, &root);
     const size_t n = (size_t)n_polygons;
-    return n * 4 * sizeof(double) + n * sizeof(int32_t)
-         + surround_capacity(n_polygons, levels) * sizeof(int32_t);
+    return n * sizeof(item) + surround_capacity(n_polygons, levels) * sizeof(int32_t);
+}
+
+/* Nearest floats at or beyond a double, so a float box still holds the polygon. */
+static float float_below(double v)
+{
+    float f = (float)v;
+    return (double)f > v ? nextafterf(f, -INFINITY) : f;
+}
+
+static float float_above(double v)
+{
+    float f = (float)v;
+    return (double)f < v ? nextafterf(f, INFINITY) : f;
 }
 
 static inline double depth_key(const double *plane, double x, double y)
@@ -115,7 +134,7 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
 {
     if (s->status != HT_OK) return;
     s->stats->squares_per_level[level]++;
-    int32_t *list = s->list;
+    item *list = s->list;
     int32_t *surround = s->surround;
 
     /* What is seen is sampled at pixel centres, so a polygon is classified
@@ -127,23 +146,57 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
 
     /* Classify the parent's intersecting polygons against the square */
     int64_t p_end = p_hi, top = s_hi;
+    const double lo_x = cx - h - HT_SQUARE_MARGIN, hi_x = cx + h + HT_SQUARE_MARGIN;
+    const double lo_y = cy - h - HT_SQUARE_MARGIN, hi_y = cy + h + HT_SQUARE_MARGIN;
+    s->stats->classification_tests += p_hi - p_lo;
     for (int64_t i = p_lo; i < p_end;) {
-        const int32_t k = list[i];
-        const int r = ht__relation(s->xy, s->offsets[k], s->offsets[k + 1],
-                                   s->bbox + 4 * (size_t)k, cx, cy, h);
-        s->stats->classification_tests++;
+        const item it = list[i];
+        int r;
+        if (it.x_max < lo_x || it.x_min > hi_x || it.y_max < lo_y || it.y_min > hi_y) {
+            r = HT_DISJOINT;  /* the common case, decided here from the list alone */
+        } else {
+            const double bb[4] = {it.x_min, it.y_min, it.x_max, it.y_max};
+            r = ht__relation(s->xy, s->offsets[it.k], s->offsets[it.k + 1], bb, cx, cy, h);
+        }
         if (r == HT_INTERSECTING) {
             i++;
             continue;
         }
-        if (r == HT_SURROUNDING) surround[top++] = k;  /* onto the tail of part 1 */
-        list[i] = list[--p_end];                      /* onto the head of part 3 */
-        list[p_end] = k;
+        if (r == HT_SURROUNDING) surround[top++] = it.k;  /* onto the tail of part 1 */
+        list[i] = list[--p_end];                         /* onto the head of part 3 */
+        list[p_end] = it;
     }
 
     /* Nothing in the square: background */
     if (top == s_lo && p_end == p_lo) {
         emit(s, x0, y0, size, -1);
+        return;
+    }
+
+    /* At pixel size: the polygon nearest at the pixel centre.  The square was
+     * classified against the centre itself, so every surrounder covers it and
+     * only polygons with an edge through it need their winding number. */
+    if (size == 1) {
+        int32_t best = -1;
+        double best_key = INFINITY;
+        for (int64_t i = s_lo; i < top; i++) {
+            const int32_t k = surround[i];
+            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+            if (best < 0 || key < best_key || (key == best_key && k < best)) {
+                best = k;
+                best_key = key;
+            }
+        }
+        for (int64_t i = p_lo; i < p_end; i++) {
+            const int32_t k = list[i].k;
+            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+            if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
+            if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
+                best = k;
+                best_key = key;
+            }
+        }
+        emit(s, x0, y0, 1, best);
         return;
     }
 
@@ -166,11 +219,11 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         /* Shelve the polygons of part 2 hidden behind it */
         int64_t seen_end = p_end;
         for (int64_t i = p_lo; i < seen_end;) {
-            const int32_t k = list[i];
+            const item it = list[i];
             s->stats->depth_tests++;
-            if (hidden_behind(pf, front, s->planes + 3 * (size_t)k, k, cx, cy, h)) {
+            if (hidden_behind(pf, front, s->planes + 3 * (size_t)it.k, it.k, cx, cy, h)) {
                 list[i] = list[--seen_end];
-                list[seen_end] = k;
+                list[seen_end] = it;
             } else {
                 i++;
             }
@@ -212,31 +265,6 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
                 top = n;
             }
         }
-    }
-
-    /* At pixel size: the polygon nearest at the pixel centre */
-    if (size == 1) {
-        int32_t best = -1;
-        double best_key = INFINITY;
-        for (int64_t i = s_lo; i < top; i++) {
-            const int32_t k = surround[i];
-            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (best < 0 || key < best_key || (key == best_key && k < best)) {
-                best = k;
-                best_key = key;
-            }
-        }
-        for (int64_t i = p_lo; i < p_end; i++) {
-            const int32_t k = list[i];
-            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
-            if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
-                best = k;
-                best_key = key;
-            }
-        }
-        emit(s, x0, y0, 1, best);
-        return;
     }
 
     /* Otherwise split into four, in prefix order, skipping those off the image */
@@ -285,10 +313,8 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.xy = polygons->xy;
     s.offsets = polygons->offsets;
     s.planes = polygons->planes;
-    double *bbox = (double *)scratch;
-    s.bbox = bbox;
-    s.list = (int32_t *)(bbox + 4 * (size_t)n);
-    s.surround = s.list + n;
+    s.list = (item *)scratch;
+    s.surround = (int32_t *)(s.list + n);
     s.surround_capacity = (int64_t)surround_capacity(n, stats->levels);
     s.width = options->width;
     s.height = options->height;
@@ -300,8 +326,13 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.status = HT_OK;
 
     for (int64_t k = 0; k < n; k++) {
-        ht__bbox(s.xy, s.offsets[k], s.offsets[k + 1], bbox + 4 * (size_t)k);
-        s.list[k] = (int32_t)k;
+        double bb[4];
+        ht__bbox(s.xy, s.offsets[k], s.offsets[k + 1], bb);
+        s.list[k].x_min = float_below(bb[0]);
+        s.list[k].y_min = float_below(bb[1]);
+        s.list[k].x_max = float_above(bb[2]);
+        s.list[k].y_max = float_above(bb[3]);
+        s.list[k].k = (int32_t)k;
     }
     /* The root's "parent" has every polygon in part 2 and none in part 1. */
     visit(&s, 0, 0, 0, root, 0, 0, 0, n);

@@ -28,7 +28,8 @@ ffibuilder.set_source(
     # Relative paths: setuptools runs this from the project root.
     sources=[f"csrc/{name}" for name in SOURCES],
     include_dirs=["csrc"],
-    extra_compile_args=["-O2", "-std=c99"],
+    # No contraction of a*b+c into FMA: the same bits on every machine.
+    extra_compile_args=["-O3", "-std=c99", "-ffp-contract=off"],
 )
 
 if __name__ == "__main__":

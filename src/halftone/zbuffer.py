@@ -5,9 +5,10 @@ It is not used by the renderer.  It answers the same question as
 with the classic brute-force method, so the benchmark can compare the
 Warnock renderer against "the obvious thing done well in numpy".
 
-Pipeline (all vectorised, no Python loop over triangles; only a loop over
-chunks of a bounded number of rows / fragments, to keep memory bounded and
-arrays cache-sized):
+Pipeline (all vectorised, no Python loop over triangles; the only loops
+run over blocks of a few thousand triangles and, inside them, over chunks
+of a bounded number of rows / fragments, so that memory stays bounded and
+temporaries stay small and cache-sized):
 
 1. ``prepare``: scene dict -> arrays.  Polygons are fan-triangulated
    (fine for convex polygons; bench scenes are triangles and quads), and
@@ -30,10 +31,12 @@ arrays cache-sized):
 4. ``raster``: spans -> fragments with the np.repeat / arange trick
    (pixel index and depth for every covered pixel centre).
 5. ``resolve``: nearest fragment per pixel with one ``np.maximum.at`` on a
-   uint64 key ``(depth bits << 32) | polygon index``; the depth bits are the
-   IEEE bits of a positive float32 (monotonic as an unsigned integer), of
-   ``1/zv`` for perspective (larger is nearer) and complemented ``zv`` for
-   orthographic (smaller is nearer).
+   uint64 key ``(depth bits << 32) | (polygon index + 1)`` into a buffer of
+   zeros (0 = nothing drawn, so the ids map is the low word minus 1); the
+   depth bits are the IEEE bits of a positive float32 (monotonic as an
+   unsigned integer), of ``1/zv`` for perspective (larger is nearer) and
+   of ``zv`` complemented for orthographic (smaller is nearer).  Depths
+   within a float32 ulp of each other count as a tie (either may win).
 
 Pixel centres exactly on an edge are counted inside (either way is allowed
 by scene-format.md).  Polygons are two-sided: no back-face culling.
