@@ -13,7 +13,8 @@
  * | xy              | double[n_vertices][2]  | all polygons' projected vertices, row-major      |
  * | offsets         | int64_t[n_polygons+1]  | polygon k owns xy[offsets[k] .. offsets[k+1])    |
  * | planes          | double[n_polygons][3]  | depth key d = A*x + B*y + C, SMALLER is NEARER   |
- * | ht_entry        | int32_t[5]             | display file record: x, y, w, h, polygon         |
+ * | ht_entry        | int32_t[5]             | display file square: x, y, w, h, polygon         |
+ * | ht_segment      | see below              | display file square split by one line            |
  * | ids             | int32_t[height][width] | row-major, row 0 at the top                      |
  *
  * A polygon is a closed path (the last vertex joins the first); a point is
@@ -60,12 +61,26 @@ typedef struct ht_polygons {
     const double *planes;    /* [n_polygons][3] */
 } ht_polygons;
 
+/* The paper's decision procedures: when is a square simple enough? */
+typedef enum ht_method {
+    HT_METHOD_QUAD = 0,      /* empty, or one surrounder in front of the rest   */
+    HT_METHOD_EDGE = 1,      /* ... or at most one edge or one line of
+                                intersection crosses it (VARIATIONS ON THE THEME) */
+    HT_METHOD_SCANLINE = 2   /* scan lines subdivided in halves (ht_scanline)   */
+} ht_method;
+
 /* Options of one subdivision; ht_default_options() fills the defaults. */
 typedef struct ht_options {
     int32_t width;           /* image width in pixels, 1 .. 2^24 (no default)  */
     int32_t height;          /* image height in pixels, 1 .. 2^24 (no default) */
+    int32_t method;          /* an ht_method (default HT_METHOD_QUAD)           */
     int32_t shelve_hidden;   /* 1 (default): polygons hidden behind a front
                                 surrounder are shelved for all sub-squares    */
+    int32_t one_edge_tags;   /* 1 (default): a polygon with exactly one edge
+                                crossing a square is tagged, and sub-squares
+                                test that edge only                           */
+    int32_t three_part_list; /* 1 (default): a square re-tests only what
+                                intersected its parent; 0: every polygon      */
 } ht_options;
 
 /* One display file record: a square the subdivision resolved, clipped to the
@@ -78,14 +93,44 @@ typedef struct ht_entry {
     int32_t polygon;
 } ht_entry;
 
+/* A display file square split by one straight line (the edge method's
+ * segments): in row r of the square (y <= r < y+h), the line crosses the row's
+ * centre line at x_r = x_first + (r - y) * dx_dy; pixels whose centre is left
+ * of x_r show `left`, the others `right` (-1: background). */
+typedef struct ht_segment {
+    double x_first;
+    double dx_dy;
+    int32_t x;
+    int32_t y;
+    int32_t w;
+    int32_t h;
+    int32_t left;
+    int32_t right;
+} ht_segment;
+
+/* The kernel's output: caller-allocated arrays and the counts written. */
+typedef struct ht_display_file {
+    ht_entry *entries;
+    int64_t entries_capacity;
+    int64_t n_entries;
+    ht_segment *segments;        /* may be NULL with capacity 0 (quad method) */
+    int64_t segments_capacity;
+    int64_t n_segments;
+} ht_display_file;
+
 /* What one subdivision did. Level 0 is the root square. */
 typedef struct ht_stats {
     int32_t levels;                     /* levels of the root square: log2(size) + 1 */
     int64_t squares_per_level[32];      /* squares visited at each level            */
+    int64_t polygons_per_level[32];     /* polygons examined at each level          */
     int64_t classification_tests;       /* polygon-against-square classifications   */
+    int64_t edge_tests;                 /* polygon edges tested against squares     */
     int64_t depth_tests;                /* polygon-against-front-surrounder tests   */
     int64_t polygons_shelved;           /* polygons shelved as hidden (all levels)  */
-    int64_t entries;                    /* display file records written             */
+    int64_t saved_by_three_part_list;   /* classifications not made: part 1 and 3   */
+    int64_t saved_by_shelving;          /* classifications not made: shelved ones   */
+    int64_t saved_by_one_edge_tags;     /* edge tests not made: tagged polygons     */
+    int64_t one_line_squares;           /* squares resolved by the edge method's line */
 } ht_stats;
 
 void ht_default_options(ht_options *options);
@@ -100,25 +145,25 @@ int ht_classify(const ht_polygons *polygons, int64_t k,
 /* Nonzero winding number of polygon k around the point (x, y). */
 int ht_winding(const ht_polygons *polygons, int64_t k, double x, double y);
 
-/* Bytes of scratch ht_subdivide needs; 0 when the arguments are out of range. */
-size_t ht_subdivide_scratch_size(int64_t n_polygons, const ht_options *options);
+/* Bytes of scratch ht_subdivide needs for these polygons and options; 0 when
+ * the arguments are out of range. */
+size_t ht_subdivide_scratch_size(const ht_polygons *polygons, const ht_options *options);
 
 /* Warnock's subdivision of the smallest power-of-two square holding the image,
- * in prefix order.  Writes the display file to out[0 .. *out_count); a
- * capacity of width*height records always suffices.  stats may be NULL. */
+ * in prefix order (or, for HT_METHOD_SCANLINE, of each scan line in halves).
+ * Writes the display file; capacities of width*height records each always
+ * suffice (every record covers a pixel of its own).  stats may be NULL. */
 int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
                  void *scratch, size_t scratch_size,
-                 ht_entry *out, int64_t out_capacity, int64_t *out_count,
-                 ht_stats *stats);
+                 ht_display_file *out, ht_stats *stats);
 
 /* Bytes of scratch ht_scan needs; 0 when the arguments are out of range. */
-size_t ht_scan_scratch_size(int64_t n_entries, int32_t width, int32_t height);
+size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height);
 
 /* Scan a display file in raster order (top to bottom, left to right) into
- * the visible-polygon map ids[height][width].  The entries must tile the
- * image exactly (HT_ERR_TILING otherwise). */
-int ht_scan(const ht_entry *entries, int64_t n_entries,
-            int32_t width, int32_t height,
+ * the visible-polygon map ids[height][width].  Its squares and segments must
+ * tile the image exactly (HT_ERR_TILING otherwise). */
+int ht_scan(const ht_display_file *display_file, int32_t width, int32_t height,
             void *scratch, size_t scratch_size, int32_t *ids);
 
 #endif

@@ -65,4 +65,12 @@ int ht__winding(const double *xy, int64_t begin, int64_t end, double px, double 
 /* Bounding box (x_min, y_min, x_max, y_max) of xy[begin..end). */
 void ht__bbox(const double *xy, int64_t begin, int64_t end, double *bbox);
 
+/* HT_OK, or why the polygon arrays cannot be trusted (subdivide.c). */
+int ht__check_polygons(const ht_polygons *polygons);
+
+/* The third decision procedure, scan lines subdivided in halves (scanline.c). */
+size_t ht__scanline_scratch_size(int64_t n_polygons, int64_t n_vertices, const ht_options *options);
+int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *scratch,
+                 ht_display_file *out, ht_stats *stats);
+
 #endif

@@ -6,21 +6,25 @@
 #include "internal.h"
 
 #define HT_MAX_SIDE (1 << 24)
+#define NO_TAG INT32_MAX
 
 /* The paper's list of polygons, in three parts per level (DATA STRUCTURE):
  *
- *   surrounders: surround[s_lo .. s_hi)   part 1, a stack: a square's part 1
- *                                         is its parent's plus those it found
- *   list[p_lo .. p_hi)                    part 2, intersecting the parent: the
- *                                         only polygons a square re-tests
- *   list[p_hi .. n)                       part 3, disjoint (or shelved)
+ *   surround[s_lo .. s_hi)   part 1, surrounders: a stack, so that a
+ *                            square's part 1 is its parent's plus those it
+ *                            found, pushed on top
+ *   list[p_lo .. p_hi)       part 2, polygons intersecting the parent: the
+ *                            only ones a square re-tests
+ *   list[p_hi .. n)          part 3, disjoint (or shelved as hidden)
  *
- * A square partitions its parent's part 2 in place into
- * [intersecting | surrounding or disjoint or hidden]; that permutes only the
- * parent's own range, so the parent's lists stay valid for the brothers
- * without being restored.  Part 1 grows by pushing; when polygons hidden
- * behind the front surrounder are shelved, the survivors are copied to the
- * top of the stack, so the parent's part 1 is untouched for the brothers. */
+ * The per-level pointers (end of part 1, start of part 3) are the arguments
+ * of visit().  A square partitions its parent's part 2 in place into
+ * [intersecting | surrounding, disjoint or hidden]; that permutes only the
+ * parent's own range, so the parent's lists are still valid for the brothers
+ * without being restored.  When surrounders hidden behind the front one are
+ * shelved, the survivors are copied to the top of the stack, so the parent's
+ * part 1 below is untouched for the brothers. */
+
 /* An entry of parts 2 and 3: the polygon with its bounding box, rounded
  * outwards to float, kept beside it so the classification loop reads the
  * list in order instead of chasing indices into a second array. */
@@ -33,13 +37,18 @@ typedef struct subdivision {
     const double *xy;
     const int64_t *offsets;
     const double *planes;
-    item *list;               /* [n]    parts 2 and 3 */
+    int64_t n;
+    item *list;               /* [n] parts 2 and 3 */
     int32_t *surround;        /* [surround_capacity] part 1 stack */
     int64_t surround_capacity;
+    int64_t *crossing;        /* [n] end vertex of the one edge crossing the
+                                 current square, or -1 for several          */
+    int32_t *tag_level;       /* [n] level where one edge was found crossing */
+    int64_t *tag_edge;        /* [n] that edge's end vertex                  */
+    int8_t *tag_inside;       /* [n] +1: inside is the edge's positive side  */
     int32_t width, height;
-    int shelve_hidden;
-    ht_entry *out;
-    int64_t out_capacity, out_count;
+    int method, shelve_hidden, one_edge_tags, three_part_list;
+    ht_display_file *out;
     ht_stats *stats;
     int status;
 } subdivision;
@@ -59,16 +68,19 @@ void ht_default_options(ht_options *options)
 {
     options->width = 0;
     options->height = 0;
+    options->method = HT_METHOD_QUAD;
     options->shelve_hidden = 1;
+    options->one_edge_tags = 1;
+    options->three_part_list = 1;
 }
 
 static int options_valid(const ht_options *o)
 {
     return o && o->width >= 1 && o->height >= 1
-        && o->width <= HT_MAX_SIDE && o->height <= HT_MAX_SIDE;
+        && o->width <= HT_MAX_SIDE && o->height <= HT_MAX_SIDE
+        && o->method >= HT_METHOD_QUAD && o->method <= HT_METHOD_SCANLINE;
 }
 
-/* Layout of the scratch block: the item list, then the surrounder stack. */
 static size_t surround_capacity(int64_t n, int32_t levels)
 {
     /* Along one root-to-pixel path each polygon is pushed as a new surrounder
@@ -76,13 +88,20 @@ static size_t surround_capacity(int64_t n, int32_t levels)
     return (size_t)n * (size_t)(levels + 1) + 1;
 }
 
-size_t ht_subdivide_scratch_size(int64_t n_polygons, const ht_options *options)
+/* Scratch layout, largest alignment first: tag and crossing edges (8 bytes),
+ * the item list (4), the surrounder stack and tag levels (4), tag sides (1). */
+size_t ht_subdivide_scratch_size(const ht_polygons *polygons, const ht_options *options)
 {
-    if (n_polygons < 0 || n_polygons > INT32_MAX || !options_valid(options)) return 0;
+    if (!polygons || !options_valid(options)) return 0;
+    const int64_t n_polygons = polygons->n_polygons;
+    if (n_polygons < 0 || n_polygons > INT32_MAX || polygons->n_vertices < 0) return 0;
+    if (options->method == HT_METHOD_SCANLINE)
+        return ht__scanline_scratch_size(n_polygons, polygons->n_vertices, options);
     int32_t root;
     const int32_t levels = root_levels(options->width, options->height, &root);
     const size_t n = (size_t)n_polygons;
-    return n * sizeof(item) + surround_capacity(n_polygons, levels) * sizeof(int32_t);
+    return n * (2 * sizeof(int64_t) + sizeof(item) + sizeof(int32_t) + sizeof(int8_t))
+         + surround_capacity(n_polygons, levels) * sizeof(int32_t);
 }
 
 /* Nearest floats at or beyond a double, so a float box still holds the polygon. */
@@ -115,25 +134,403 @@ static inline int hidden_behind(const double *pf, int32_t f, const double *pq, i
     return lowest > 0 || (lowest == 0 && f < q);  /* ties go to the lower number */
 }
 
-static void emit(subdivision *s, int32_t x, int32_t y, int32_t size, int32_t polygon)
+/* Does the segment a-b meet the closed square of centre c and half side h?
+ * Boxes first (comparisons only), then the side of the line the corners are. */
+static inline int segment_meets(double ax, double ay, double bx, double by,
+                                double cx, double cy, double h)
 {
-    if (s->out_count >= s->out_capacity) {
+    const double x_lo = ax < bx ? ax : bx, x_hi = ax < bx ? bx : ax;
+    const double y_lo = ay < by ? ay : by, y_hi = ay < by ? by : ay;
+    if (x_lo > cx + h || x_hi < cx - h || y_lo > cy + h || y_hi < cy - h) return 0;
+    const double ex = bx - ax, ey = by - ay;
+    const double side = ex * (cy - ay) - ey * (cx - ax);
+    return fabs(side) <= h * (fabs(ex) + fabs(ey));
+}
+
+static inline int64_t edge_start(const subdivision *s, int32_t k, int64_t end_vertex)
+{
+    return end_vertex == s->offsets[k] ? s->offsets[k + 1] - 1 : end_vertex - 1;
+}
+
+/* The full classification, also counting the edges that cross the square (up
+ * to two) and giving the first one, for the edge method and the tags. */
+static int relation_counting(subdivision *s, int32_t k, const double *bbox,
+                             double cx, double cy, double half, int64_t *first_edge,
+                             int *crossings)
+{
+    const double *xy = s->xy;
+    const int64_t begin = s->offsets[k], end = s->offsets[k + 1];
+    const double h = half + HT_SQUARE_MARGIN;
+    *crossings = 2;
+    *first_edge = -1;
+    if (bbox[0] >= cx - h && bbox[2] <= cx + h && bbox[1] >= cy - h && bbox[3] <= cy + h)
+        return HT_INTERSECTING;  /* wholly inside the square: all its edges are */
+    int winding = 0, found = 0;
+    double ax = xy[2 * (end - 1)], ay = xy[2 * (end - 1) + 1];
+    s->stats->edge_tests += end - begin;
+    for (int64_t i = begin; i < end; i++) {
+        const double bx = xy[2 * i], by = xy[2 * i + 1];
+        if (segment_meets(ax, ay, bx, by, cx, cy, h)) {
+            if (found++) return HT_INTERSECTING;  /* a second one: not simple */
+            *first_edge = i;
+        } else {
+            const double side = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+            if (ay <= cy) {
+                if (by > cy && side > 0) winding++;
+            } else {
+                if (by <= cy && side < 0) winding--;
+            }
+        }
+        ax = bx;
+        ay = by;
+    }
+    if (found) {
+        *crossings = 1;
+        return HT_INTERSECTING;
+    }
+    return winding != 0 ? HT_SURROUNDING : HT_DISJOINT;
+}
+
+/* Tag polygon k, found at this level with exactly one edge crossing the
+ * square, with that edge and the side of it that is inside: sub-squares then
+ * test that edge alone (DATA STRUCTURE: "tagging each polygon with the level
+ * at which the condition was first discovered plus the number of the edge").
+ * The sides are told by winding numbers at the square's corners farthest
+ * from the edge on either side; no tag if a side has no corner, or if both
+ * sides are inside (an outline that overlaps itself). */
+static void tag_one_edge(subdivision *s, int32_t k, int64_t e, int level,
+                         double cx, double cy, double h)
+{
+    s->tag_level[k] = NO_TAG;
+    if (!s->one_edge_tags || h <= 0) return;
+    const int64_t a = edge_start(s, k, e);
+    const double ax = s->xy[2 * a], ay = s->xy[2 * a + 1];
+    const double ex = s->xy[2 * e] - ax, ey = s->xy[2 * e + 1] - ay;
+    double best_pos = 0, best_neg = 0, px = 0, py = 0, nx = 0, ny = 0;
+    for (int c = 0; c < 4; c++) {
+        const double x = cx + ((c & 1) ? h : -h), y = cy + ((c & 2) ? h : -h);
+        const double side = ex * (y - ay) - ey * (x - ax);
+        if (side > best_pos) { best_pos = side; px = x; py = y; }
+        if (side < best_neg) { best_neg = side; nx = x; ny = y; }
+    }
+    if (!(best_pos > 0 && best_neg < 0)) return;
+    const int w_pos = ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], px, py) != 0;
+    const int w_neg = ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], nx, ny) != 0;
+    s->stats->edge_tests += 2 * (s->offsets[k + 1] - s->offsets[k]);
+    if (w_pos == w_neg) return;
+    s->tag_level[k] = level;
+    s->tag_edge[k] = e;
+    s->tag_inside[k] = w_pos ? 1 : -1;
+}
+
+/* Classify polygon k against the square, through its tag when it has one
+ * from an ancestor.  Sets s->crossing[k] for intersecting polygons. */
+static inline int classify(subdivision *s, const item *it, int level,
+                           double cx, double cy, double h)
+{
+    const int32_t k = it->k;
+    const int64_t n_edges = s->offsets[k + 1] - s->offsets[k];
+    if (s->one_edge_tags && s->tag_level[k] < level) {
+        /* Tagged at an ancestor on this path: the tag is still true here. */
+        const int64_t e = s->tag_edge[k], a = edge_start(s, k, e);
+        const double ax = s->xy[2 * a], ay = s->xy[2 * a + 1];
+        const double bx = s->xy[2 * e], by = s->xy[2 * e + 1];
+        s->stats->edge_tests++;
+        s->stats->saved_by_one_edge_tags += n_edges - 1;
+        if (segment_meets(ax, ay, bx, by, cx, cy, h + HT_SQUARE_MARGIN)) {
+            s->crossing[k] = e;
+            return HT_INTERSECTING;
+        }
+        const double side = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+        return (side > 0) == (s->tag_inside[k] > 0) ? HT_SURROUNDING : HT_DISJOINT;
+    }
+    const double bb[4] = {it->x_min, it->y_min, it->x_max, it->y_max};
+    if (s->method != HT_METHOD_EDGE && !s->one_edge_tags) {
+        s->stats->edge_tests += n_edges;
+        return ht__relation(s->xy, s->offsets[k], s->offsets[k + 1], bb, cx, cy, h);
+    }
+    int64_t e;
+    int crossings;
+    const int r = relation_counting(s, k, bb, cx, cy, h, &e, &crossings);
+    s->crossing[k] = crossings == 1 ? e : -1;
+    if (crossings == 1) tag_one_edge(s, k, e, level, cx, cy, h);
+    else s->tag_level[k] = NO_TAG;
+    return r;
+}
+
+static void emit_rect(subdivision *s, int32_t x, int32_t y, int32_t w, int32_t h, int32_t polygon)
+{
+    if (x >= s->width || y >= s->height || w <= 0 || h <= 0) return;
+    ht_display_file *out = s->out;
+    if (out->n_entries >= out->entries_capacity) {
         s->status = HT_ERR_CAPACITY;
         return;
     }
-    ht_entry *e = &s->out[s->out_count++];
+    ht_entry *e = &out->entries[out->n_entries++];
     e->x = x;
     e->y = y;
-    e->w = (x + size <= s->width ? size : s->width - x);   /* clip to the image */
-    e->h = (y + size <= s->height ? size : s->height - y);
+    e->w = (x + w <= s->width ? w : s->width - x);   /* clip to the image */
+    e->h = (y + h <= s->height ? h : s->height - y);
     e->polygon = polygon;
 }
 
+static void emit(subdivision *s, int32_t x, int32_t y, int32_t size, int32_t polygon)
+{
+    emit_rect(s, x, y, size, size, polygon);
+}
+
+/* Emit a square split by the line through (px, py) with direction (dx, dy):
+ * `pos` is seen where dx*(y-py) - dy*(x-px) > 0, `neg` where it is < 0. */
+static void emit_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
+                      double px, double py, double dx, double dy, int32_t pos, int32_t neg)
+{
+    if (pos == neg) {
+        emit(s, x0, y0, size, pos);
+        return;
+    }
+    if (dy == 0) {
+        /* A horizontal line splits the square into two rectangles of rows:
+         * a row whose centre is above py (y < py) has the sign of -dx. */
+        double split = ceil(py - 0.5);
+        if (split < y0) split = y0;
+        if (split > y0 + size) split = y0 + size;
+        const int32_t rows = (int32_t)split - y0;
+        const int32_t top = dx > 0 ? neg : pos;
+        emit_rect(s, x0, y0, size, rows, top);
+        emit_rect(s, x0, y0 + rows, size, size - rows, top == pos ? neg : pos);
+        return;
+    }
+    ht_display_file *out = s->out;
+    if (out->n_segments >= out->segments_capacity) {
+        s->status = HT_ERR_CAPACITY;
+        return;
+    }
+    ht_segment *g = &out->segments[out->n_segments++];
+    g->dx_dy = dx / dy;
+    g->x_first = px + dx * ((y0 + 0.5) - py) / dy;
+    g->x = x0;
+    g->y = y0;
+    g->w = (x0 + size <= s->width ? size : s->width - x0);
+    g->h = (y0 + size <= s->height ? size : s->height - y0);
+    /* Left of the line on a row, the side function has the sign of dy. */
+    g->left = dy > 0 ? pos : neg;
+    g->right = dy > 0 ? neg : pos;
+}
+
+/* The polygon seen over a convex region (vertices (vx, vy)[0 .. nv)) if one
+ * polygon is seen over all of it: the nearest at the region's centroid of
+ * those that cover the whole region (`full`), provided it is in front of
+ * every other one of them and of every polygon that may cover part of it
+ * (`partial`) at all the region's vertices, the planes extended.  -1
+ * (background) if nothing covers it. */
+static int region_front(const subdivision *s, const int32_t *full, int n_full,
+                        const int32_t *partial, int n_partial,
+                        const double *vx, const double *vy, int nv, int32_t *front)
+{
+    if (n_full == 0) {
+        *front = -1;
+        return n_partial == 0;
+    }
+    double mx = 0, my = 0;
+    for (int i = 0; i < nv; i++) {
+        mx += vx[i];
+        my += vy[i];
+    }
+    mx /= nv;
+    my /= nv;
+    int32_t f = full[0];
+    double fk = depth_key(s->planes + 3 * (size_t)f, mx, my);
+    for (int i = 1; i < n_full; i++) {
+        const double key = depth_key(s->planes + 3 * (size_t)full[i], mx, my);
+        if (key < fk || (key == fk && full[i] < f)) {
+            f = full[i];
+            fk = key;
+        }
+    }
+    const double *pf = s->planes + 3 * (size_t)f;
+    double f_at[6];
+    for (int v = 0; v < nv; v++) f_at[v] = depth_key(pf, vx[v], vy[v]);
+    for (int pass = 0; pass < 2; pass++) {
+        const int32_t *set = pass ? partial : full;
+        const int n_set = pass ? n_partial : n_full;
+        for (int i = 0; i < n_set; i++) {
+            const int32_t q = set[i];
+            if (q == f) continue;
+            const double *pq = s->planes + 3 * (size_t)q;
+            for (int v = 0; v < nv; v++) {
+                const double d = depth_key(pq, vx[v], vy[v]) - f_at[v];
+                if (d < 0 || (d == 0 && q < f)) return 0;
+            }
+        }
+    }
+    *front = f;
+    return 1;
+}
+
+/* The two parts of the square on either side of a line: vertices of each
+ * (corners on that side plus the points where the line crosses the sides). */
+typedef struct halves {
+    double px[6], py[6], nx[6], ny[6];
+    int n_pos, n_neg;
+    int pos_corner, neg_corner;        /* corner farthest on each side, or -1 */
+    double cxs[4], cys[4];
+} halves;
+
+static void split_square(halves *hv, double cx, double cy, double h,
+                         double lx, double ly, double dx, double dy)
+{
+    double side[4];
+    /* corners in cyclic order */
+    const double sx[4] = {cx - h, cx + h, cx + h, cx - h};
+    const double sy[4] = {cy - h, cy - h, cy + h, cy + h};
+    double best_pos = 0, best_neg = 0;
+    hv->pos_corner = hv->neg_corner = -1;
+    for (int c = 0; c < 4; c++) {
+        hv->cxs[c] = sx[c];
+        hv->cys[c] = sy[c];
+        side[c] = dx * (sy[c] - ly) - dy * (sx[c] - lx);
+        if (side[c] > best_pos) { best_pos = side[c]; hv->pos_corner = c; }
+        if (side[c] < best_neg) { best_neg = side[c]; hv->neg_corner = c; }
+    }
+    hv->n_pos = hv->n_neg = 0;
+    for (int c = 0; c < 4; c++) {
+        const int d = (c + 1) & 3;
+        if (side[c] >= 0) { hv->px[hv->n_pos] = sx[c]; hv->py[hv->n_pos++] = sy[c]; }
+        if (side[c] <= 0) { hv->nx[hv->n_neg] = sx[c]; hv->ny[hv->n_neg++] = sy[c]; }
+        if ((side[c] > 0 && side[d] < 0) || (side[c] < 0 && side[d] > 0)) {
+            const double t = side[c] / (side[c] - side[d]);
+            const double x = sx[c] + t * (sx[d] - sx[c]), y = sy[c] + t * (sy[d] - sy[c]);
+            hv->px[hv->n_pos] = x; hv->py[hv->n_pos++] = y;
+            hv->nx[hv->n_neg] = x; hv->ny[hv->n_neg++] = y;
+        }
+    }
+}
+
+/* The edge method's test (VARIATIONS ON THE THEME): is what is seen in the
+ * square two regions split by one line?  The line is either the line of
+ * intersection of the front surrounder with the one other surrounder not
+ * hidden behind it, or the one edge crossing the square of the intersecting
+ * polygon nearest at its centre.  Polygons that share that edge exactly (as
+ * a mesh's neighbours do) cover one side each; surrounders cover both; every
+ * other polygon in the square may cover parts of either, so it must be behind
+ * what is seen on each side.  If so, emit the split square and return 1. */
+static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
+                    double cx, double cy, double h, int32_t front,
+                    const int32_t *visible_surrounders, int n_visible_surrounders,
+                    int64_t p_lo, int64_t p_seen)
+{
+    enum { MAX_SET = 24 };
+    if (n_visible_surrounders > 1) return 0;
+    int32_t pos_set[MAX_SET], neg_set[MAX_SET];
+    int n_pos = 0, n_neg = 0;
+    halves hv;
+    double lx, ly, dx, dy;
+    double ax = 0, ay = 0, bx = 0, by = 0;   /* the edge's own end points */
+    int32_t k0 = -1;
+    if (front >= 0 && n_visible_surrounders == 1) {
+        /* Two surrounders cutting through each other along key_g = key_f:
+         * by construction f is nearer on the positive side, g on the
+         * negative, so each is compared only with the partial polygons there
+         * (comparing them with each other at the line would be a tie). */
+        const int32_t g = visible_surrounders[0];
+        pos_set[n_pos++] = front;
+        neg_set[n_neg++] = g;
+        const double *pf = s->planes + 3 * (size_t)front, *pg = s->planes + 3 * (size_t)g;
+        const double da = pg[0] - pf[0], db = pg[1] - pf[1];
+        const double norm2 = da * da + db * db;
+        if (!(norm2 > 0)) return 0;
+        const double d = depth_key(pg, cx, cy) - depth_key(pf, cx, cy);
+        lx = cx - d * da / norm2;
+        ly = cy - d * db / norm2;
+        dx = db;   /* the side function is then key_g - key_f: > 0 where f is nearer */
+        dy = -da;
+    } else {
+        if (n_visible_surrounders > 0 || p_seen == p_lo) return 0;
+        if (front >= 0) {
+            pos_set[n_pos++] = front;
+            neg_set[n_neg++] = front;
+        }
+        /* The edge of the intersecting polygon nearest at the centre */
+        double best = INFINITY;
+        for (int64_t i = p_lo; i < p_seen; i++) {
+            const int32_t k = s->list[i].k;
+            if (s->crossing[k] < 0) continue;
+            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+            if (key < best || (key == best && k < k0)) {
+                best = key;
+                k0 = k;
+            }
+        }
+        if (k0 < 0) return 0;
+        const int64_t e0 = s->crossing[k0], a0 = edge_start(s, k0, e0);
+        ax = s->xy[2 * a0];
+        ay = s->xy[2 * a0 + 1];
+        bx = s->xy[2 * e0];
+        by = s->xy[2 * e0 + 1];
+        lx = ax;
+        ly = ay;
+        dx = bx - ax;
+        dy = by - ay;
+    }
+    split_square(&hv, cx, cy, h, lx, ly, dx, dy);
+
+    /* Intersecting polygons with exactly that edge cover one side each (or
+     * both); their sides are told by winding numbers at the far corners. */
+    int32_t partial[MAX_SET];
+    int n_partial = 0;
+    if (p_seen - p_lo > MAX_SET) return 0;
+    if (k0 >= 0) {
+        for (int64_t i = p_lo; i < p_seen; i++) {
+            const int32_t k = s->list[i].k;
+            const int64_t e = s->crossing[k];
+            int same = 0;
+            if (e >= 0) {
+                const int64_t a = edge_start(s, k, e);
+                const double ux = s->xy[2 * a], uy = s->xy[2 * a + 1];
+                const double vx = s->xy[2 * e], vy = s->xy[2 * e + 1];
+                same = (ux == ax && uy == ay && vx == bx && vy == by)
+                    || (ux == bx && uy == by && vx == ax && vy == ay);
+            }
+            if (!same) {
+                partial[n_partial++] = k;
+                continue;
+            }
+            if (n_pos >= MAX_SET || n_neg >= MAX_SET) return 0;
+            const int64_t b = s->offsets[k], end = s->offsets[k + 1];
+            if (hv.pos_corner >= 0
+                && ht__winding(s->xy, b, end, hv.cxs[hv.pos_corner], hv.cys[hv.pos_corner]) != 0)
+                pos_set[n_pos++] = k;
+            if (hv.neg_corner >= 0
+                && ht__winding(s->xy, b, end, hv.cxs[hv.neg_corner], hv.cys[hv.neg_corner]) != 0)
+                neg_set[n_neg++] = k;
+            s->stats->edge_tests += 2 * (end - b);
+        }
+    } else {
+        for (int64_t i = p_lo; i < p_seen; i++) partial[n_partial++] = s->list[i].k;
+    }
+    int32_t pos = -1, neg = -1;
+    if (hv.pos_corner >= 0
+        && !region_front(s, pos_set, n_pos, partial, n_partial, hv.px, hv.py, hv.n_pos, &pos))
+        return 0;
+    if (hv.neg_corner >= 0
+        && !region_front(s, neg_set, n_neg, partial, n_partial, hv.nx, hv.ny, hv.n_neg, &neg))
+        return 0;
+    if (hv.pos_corner < 0) pos = neg;  /* the line only grazes the square */
+    if (hv.neg_corner < 0) neg = pos;
+    emit_line(s, x0, y0, size, lx, ly, dx, dy, pos, neg);
+    s->stats->one_line_squares++;
+    return 1;
+}
+
 static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
-                  int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi)
+                  int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved)
 {
     if (s->status != HT_OK) return;
-    s->stats->squares_per_level[level]++;
+    ht_stats *stats = s->stats;
+    stats->squares_per_level[level]++;
+    stats->polygons_per_level[level] += (s_hi - s_lo) + (p_hi - p_lo);
+    stats->saved_by_three_part_list += s->n - (p_hi - p_lo);
+    stats->saved_by_shelving += shelved;
     item *list = s->list;
     int32_t *surround = s->surround;
 
@@ -148,16 +545,14 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     int64_t p_end = p_hi, top = s_hi;
     const double lo_x = cx - h - HT_SQUARE_MARGIN, hi_x = cx + h + HT_SQUARE_MARGIN;
     const double lo_y = cy - h - HT_SQUARE_MARGIN, hi_y = cy + h + HT_SQUARE_MARGIN;
-    s->stats->classification_tests += p_hi - p_lo;
+    stats->classification_tests += p_hi - p_lo;
     for (int64_t i = p_lo; i < p_end;) {
         const item it = list[i];
         int r;
-        if (it.x_max < lo_x || it.x_min > hi_x || it.y_max < lo_y || it.y_min > hi_y) {
+        if (it.x_max < lo_x || it.x_min > hi_x || it.y_max < lo_y || it.y_min > hi_y)
             r = HT_DISJOINT;  /* the common case, decided here from the list alone */
-        } else {
-            const double bb[4] = {it.x_min, it.y_min, it.x_max, it.y_max};
-            r = ht__relation(s->xy, s->offsets[it.k], s->offsets[it.k + 1], bb, cx, cy, h);
-        }
+        else
+            r = classify(s, &it, level, cx, cy, h);
         if (r == HT_INTERSECTING) {
             i++;
             continue;
@@ -201,10 +596,15 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     }
 
     /* Is there a surrounder in front of everything else in the square? */
+    int32_t front = -1;
+    int64_t p_seen = p_end;            /* part 2 not hidden: [p_lo, p_seen) */
+    enum { MAX_VISIBLE = 8 };
+    int32_t visible[MAX_VISIBLE];      /* surrounders not hidden, but the front one */
+    int n_visible = 0;
     if (top > s_lo) {
         /* The only candidate is the surrounder nearest at the centre: one in
          * front at all four corners is also in front at their mean. */
-        int32_t front = surround[s_lo];
+        front = surround[s_lo];
         double front_key = depth_key(s->planes + 3 * (size_t)front, cx, cy);
         for (int64_t i = s_lo + 1; i < top; i++) {
             const int32_t k = surround[i];
@@ -216,41 +616,44 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         }
         const double *pf = s->planes + 3 * (size_t)front;
 
-        /* Shelve the polygons of part 2 hidden behind it */
-        int64_t seen_end = p_end;
-        for (int64_t i = p_lo; i < seen_end;) {
+        /* Part 2 polygons hidden behind it go to the end of part 2 */
+        for (int64_t i = p_lo; i < p_seen;) {
             const item it = list[i];
-            s->stats->depth_tests++;
+            stats->depth_tests++;
             if (hidden_behind(pf, front, s->planes + 3 * (size_t)it.k, it.k, cx, cy, h)) {
-                list[i] = list[--seen_end];
-                list[seen_end] = it;
+                list[i] = list[--p_seen];
+                list[p_seen] = it;
             } else {
                 i++;
             }
         }
         /* ... and the surrounders hidden behind it */
-        int64_t visible_surrounders = 0;
+        int64_t n_surround_visible = 0;
         for (int64_t i = s_lo; i < top; i++) {
             const int32_t k = surround[i];
             if (k == front) continue;
-            s->stats->depth_tests++;
-            if (!hidden_behind(pf, front, s->planes + 3 * (size_t)k, k, cx, cy, h))
-                visible_surrounders++;
+            stats->depth_tests++;
+            if (!hidden_behind(pf, front, s->planes + 3 * (size_t)k, k, cx, cy, h)) {
+                if (n_visible < MAX_VISIBLE) visible[n_visible] = k;
+                n_visible++;
+                n_surround_visible++;
+            }
         }
 
-        if (seen_end == p_lo && visible_surrounders == 0) {
+        if (p_seen == p_lo && n_surround_visible == 0) {
             emit(s, x0, y0, size, front);  /* the front surrounder fills the square */
             return;
         }
-        if (s->shelve_hidden) {
-            s->stats->polygons_shelved += (p_end - seen_end)
-                                        + (top - s_lo - 1 - visible_surrounders);
-            p_end = seen_end;
-            if (visible_surrounders + 1 < top - s_lo) {
+        if (s->shelve_hidden && s->three_part_list) {
+            const int64_t hidden = (p_end - p_seen) + (top - s_lo - 1 - n_surround_visible);
+            stats->polygons_shelved += hidden;
+            shelved += p_end - p_seen;
+            p_end = p_seen;
+            if (n_surround_visible + 1 < top - s_lo) {
                 /* Copy the survivors above the stack top; the parent's part 1
                  * below stays as it was for the brothers. */
                 const int64_t base = top;
-                if (base + visible_surrounders + 1 > s->surround_capacity) {
+                if (base + n_surround_visible + 1 > s->surround_capacity) {
                     s->status = HT_ERR_SCRATCH;
                     return;
                 }
@@ -267,31 +670,29 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         }
     }
 
+    /* The edge method: one line through the square is simple enough too */
+    if (s->method == HT_METHOD_EDGE && n_visible <= MAX_VISIBLE
+        && one_line(s, x0, y0, size, cx, cy, h, front, visible, n_visible, p_lo, p_seen))
+        return;
+
     /* Otherwise split into four, in prefix order, skipping those off the image */
     const int32_t half = size / 2;
     for (int q = 0; q < 4; q++) {
         const int32_t x = x0 + (q & 1) * half, y = y0 + (q >> 1) * half;
         if (x >= s->width || y >= s->height) continue;
-        visit(s, level + 1, x, y, half, s_lo, top, p_lo, p_end);
+        if (s->three_part_list)
+            visit(s, level + 1, x, y, half, s_lo, top, p_lo, p_end, shelved);
+        else  /* without inherited lists every polygon is tested again */
+            visit(s, level + 1, x, y, half, top, top, 0, s->n, 0);
     }
 }
 
-int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
-                 void *scratch, size_t scratch_size,
-                 ht_entry *out, int64_t out_capacity, int64_t *out_count,
-                 ht_stats *stats)
+int ht__check_polygons(const ht_polygons *polygons)
 {
-    if (!polygons || !options_valid(options) || !out || !out_count || out_capacity < 0)
-        return HT_ERR_ARGUMENT;
-    *out_count = 0;
     const int64_t n = polygons->n_polygons;
     if (n < 0 || n > INT32_MAX || polygons->n_vertices < 0) return HT_ERR_ARGUMENT;
     if (n > 0 && (!polygons->xy || !polygons->offsets || !polygons->planes))
         return HT_ERR_ARGUMENT;
-    const size_t needed = ht_subdivide_scratch_size(n, options);
-    if (!scratch || scratch_size < needed) return HT_ERR_SCRATCH;
-
-    /* Check the arrays before trusting any index in them */
     if (n > 0 && polygons->offsets[0] != 0) return HT_ERR_OFFSETS;
     for (int64_t k = 0; k < n; k++) {
         const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
@@ -302,10 +703,32 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
         if (!isfinite(polygons->xy[i])) return HT_ERR_NONFINITE;
     for (int64_t i = 0; i < 3 * n; i++)
         if (!isfinite(polygons->planes[i])) return HT_ERR_NONFINITE;
+    return HT_OK;
+}
+
+int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
+                 void *scratch, size_t scratch_size,
+                 ht_display_file *out, ht_stats *stats)
+{
+    if (!polygons || !options_valid(options) || !out || out->entries_capacity < 0
+        || out->segments_capacity < 0 || (out->entries_capacity > 0 && !out->entries)
+        || (out->segments_capacity > 0 && !out->segments))
+        return HT_ERR_ARGUMENT;
+    out->n_entries = 0;
+    out->n_segments = 0;
+    const int64_t n = polygons->n_polygons;
+    /* Check the arrays before trusting any index in them */
+    const int checked = ht__check_polygons(polygons);
+    if (checked != HT_OK) return checked;
+    const size_t needed = ht_subdivide_scratch_size(polygons, options);
+    if (!scratch || scratch_size < needed) return HT_ERR_SCRATCH;
 
     ht_stats local_stats;
     if (!stats) stats = &local_stats;
     memset(stats, 0, sizeof *stats);
+    if (options->method == HT_METHOD_SCANLINE)
+        return ht__scanline(polygons, options, scratch, out, stats);
+
     int32_t root;
     stats->levels = root_levels(options->width, options->height, &root);
 
@@ -313,15 +736,25 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.xy = polygons->xy;
     s.offsets = polygons->offsets;
     s.planes = polygons->planes;
-    s.list = (item *)scratch;
-    s.surround = (int32_t *)(s.list + n);
+    s.n = n;
+    s.crossing = (int64_t *)scratch;
+    s.tag_edge = s.crossing + n;
+    s.list = (item *)(s.tag_edge + n);
+    s.tag_level = (int32_t *)(s.list + n);
+    s.surround = s.tag_level + n;
     s.surround_capacity = (int64_t)surround_capacity(n, stats->levels);
+    s.tag_inside = (int8_t *)(s.surround + s.surround_capacity);
     s.width = options->width;
     s.height = options->height;
+    s.method = options->method;
     s.shelve_hidden = options->shelve_hidden != 0;
+    s.one_edge_tags = options->one_edge_tags != 0;
+    s.three_part_list = options->three_part_list != 0;
+    /* A tag is only known true on the path where it was set if every
+     * polygon's classification at each level is inherited: not without
+     * the three-part list. */
+    s.one_edge_tags = s.one_edge_tags && s.three_part_list;
     s.out = out;
-    s.out_capacity = out_capacity;
-    s.out_count = 0;
     s.stats = stats;
     s.status = HT_OK;
 
@@ -333,12 +766,10 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
         s.list[k].x_max = float_above(bb[2]);
         s.list[k].y_max = float_above(bb[3]);
         s.list[k].k = (int32_t)k;
+        s.tag_level[k] = NO_TAG;
     }
     /* The root's "parent" has every polygon in part 2 and none in part 1. */
-    visit(&s, 0, 0, 0, root, 0, 0, 0, n);
-
-    *out_count = s.out_count;
-    stats->entries = s.out_count;
+    visit(&s, 0, 0, 0, root, 0, 0, 0, n, 0);
     return s.status;
 }
 

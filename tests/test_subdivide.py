@@ -9,9 +9,10 @@ from kernel_helpers import polygons
 BIG = [(-100, -100), (1000, -100), (1000, 1000), (-100, 1000)]
 
 
-def run(polys, width, height, **kw):
-    entries, stats = kernel.subdivide(polys, width, height, **kw)
-    return entries, stats, kernel.scan(entries, width, height)
+def run(polys, width, height, method="quad", **devices):
+    entries, segments, stats = kernel.subdivide(polys, width, height, method=method,
+                                                devices=kernel.Devices(**devices))
+    return entries, stats, kernel.scan(entries, width, height, segments)
 
 
 def test_empty_scene_is_one_background_square():
@@ -32,7 +33,7 @@ def test_front_surrounder_hides_the_rest_at_once():
     small = [(10, 10), (50, 10), (50, 50), (10, 50)]
     entries, stats, ids = run(polygons([small, BIG], [(0, 0, 5), (0, 0, 1)]), 64, 64)
     assert entries.tolist() == [[0, 0, 64, 64, 1]]
-    assert stats.classification_tests == 2
+    assert stats.counts["classification_tests"] == 2
 
 
 def test_pixel_squares_only_along_edges():
@@ -90,8 +91,8 @@ def test_shelving_saves_tests_and_changes_nothing():
     e1, s1, ids1 = run(p, 128, 128, shelve_hidden=True)
     e2, s2, ids2 = run(p, 128, 128, shelve_hidden=False)
     assert (ids1 == ids2).all()
-    assert s1.polygons_shelved > 0 and s2.polygons_shelved == 0
-    assert s1.classification_tests < s2.classification_tests
+    assert s1.counts["polygons_shelved"] > 0 and s2.counts["polygons_shelved"] == 0
+    assert s1.counts["classification_tests"] < s2.counts["classification_tests"]
 
 
 @pytest.mark.parametrize("width,height", [(1, 1), (1, 37), (37, 1), (100, 3), (65, 65)])

@@ -14,6 +14,7 @@ wrapping around through infinity.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,15 @@ from halftone.scene import Camera
 # normal is within this sine of square to the view (orthographic), is
 # edge-on.  Both project to no area.
 DEGENERATE_AREA = 1e-12
+# Below this fraction, Newell's normal is checked against the fan's (see _planes).
+FAN_CHECK_AREA = 1e-2
+# Polygons whose depths agree within this fraction at all their vertices are
+# taken to lie in one plane and share its depth key (see _share_coplanar_planes);
+# the candidates are those whose scaled key coefficients agree within the
+# window, among this many neighbours in sorted order.
+COPLANAR_TOLERANCE = 1e-10
+_COPLANAR_WINDOW = 1e-8
+_COPLANAR_NEIGHBOURS = 8
 EDGE_ON_SINE = 1e-12
 
 
@@ -96,15 +106,26 @@ def _rotate(d: np.ndarray, basis: np.ndarray) -> np.ndarray:
     return out
 
 
+def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of (n, 3) arrays, summed in index order.
+
+    Not einsum or linalg.norm: those may fuse multiply-adds or call BLAS,
+    whose choice depends on the CPU, and the same scene must give the same
+    bits on every machine.
+    """
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
 def make_view(camera: Camera, width: int, height: int) -> View:
     f = camera.target - camera.eye
-    f = f / np.linalg.norm(f)
+    f = f / np.sqrt(_dot_rows(f, f))
     r = np.cross(f, camera.up)
-    r = r / np.linalg.norm(r)
+    r = r / np.sqrt(_dot_rows(r, r))
     u = np.cross(r, f)
     a = width / height
     if camera.projection == "perspective":
-        g = 1.0 / np.tan(np.radians(camera.fov) / 2)
+        # math.tan, not np.tan: numpy may use a SIMD tan whose last bit depends on the CPU.
+        g = 1.0 / math.tan(math.radians(camera.fov) / 2)
         # xn = g p / a, yn = g q; sx = (xn + 1) W / 2, sy = (1 - yn) H / 2
         ax, bx = 2 * a / (g * width), -a / g
         ay, by = -2 / (g * height), 1 / g
@@ -145,7 +166,7 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
         z_max = np.maximum.reduceat(zv, offsets[:-1])
     else:
         z_min = z_max = np.zeros(0)
-    behind = z_max < near
+    behind = z_max <= near  # seen only where zv > near: a polygon on the near plane is not
     crossing = ~behind & (z_min < near)
     new_counts = np.where(behind, 0, counts)
     clipped = {}
@@ -160,7 +181,7 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
     normals, h, degenerate, centroid = _planes(pts, offsets)
     if view.perspective:
         # The eye in the polygon's plane: its distance to the plane against its distance to the polygon.
-        edge_on = np.abs(h) <= EDGE_ON_SINE * np.sqrt(np.einsum("ij,ij->i", centroid, centroid))
+        edge_on = np.abs(h) <= EDGE_ON_SINE * np.sqrt(_dot_rows(centroid, centroid))
     else:
         edge_on = np.abs(normals[:, 2]) <= EDGE_ON_SINE
     flat = degenerate | edge_on
@@ -196,11 +217,83 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
         xy = xy[np.repeat(finite, counts_now)]
         offsets = np.concatenate([[0], np.cumsum(counts_now[finite])]).astype(np.int64)
         normals, h, planes, source_index = normals[finite], h[finite], planes[finite], source_index[finite]
+    planes = _share_coplanar_planes(planes, xy, offsets, view.width, view.height)
 
     return ScreenPolygons(
         kernel=KernelPolygons(xy=np.ascontiguousarray(xy), offsets=offsets, planes=planes),
         source_index=source_index, normals=normals, plane_h=h, view=view,
         dropped=dropped, culled_behind=culled_behind, culled_outside=culled_outside)
+
+
+def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarray,
+                           width: int, height: int) -> np.ndarray:
+    """Give polygons that lie in one plane the same depth plane, bit for bit.
+
+    Each polygon's plane is fitted to its own vertices, so two polygons in one
+    plane get keys that differ in the last bits, and which of them is nearer
+    at a pixel would be decided by rounding.  Here polygons whose keys agree
+    within COPLANAR_TOLERANCE (relative) at every vertex of both are joined,
+    and every polygon of a group takes the plane of its lowest-numbered one:
+    their keys are then equal, and the kernel's tie rule (lower number wins)
+    decides, as documented.
+
+    Candidates are found without comparing all pairs: the coefficients scaled
+    to the image, sorted by the constant one, compared with the few sorted
+    neighbours before each.
+    """
+    n = len(planes)
+    if n < 2:
+        return planes
+    scale = np.abs(planes[:, 0]) * width + np.abs(planes[:, 1]) * height + np.abs(planes[:, 2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        coef = planes * (np.array([width, height, 1.0]) / scale[:, None])
+    order = np.argsort(coef[:, 2], kind="stable")
+    sorted_coef = coef[order]
+    constant = sorted_coef[:, 2]
+    pairs = []
+    for lag in range(1, min(_COPLANAR_NEIGHBOURS, n - 1) + 1):
+        at = np.flatnonzero(constant[lag:] - constant[:-lag] <= _COPLANAR_WINDOW)
+        if not len(at):
+            break  # sorted: no closer pairs at larger lags
+        close = np.all(np.abs(sorted_coef[at + lag, :2] - sorted_coef[at, :2]) <= _COPLANAR_WINDOW, axis=1)
+        at = at[close]
+        if len(at):
+            pairs.append(np.stack([order[at], order[at + lag]], axis=1))
+    if not pairs:
+        return planes
+    pairs = np.concatenate(pairs)
+    pairs = pairs[_same_plane_at_vertices(pairs, planes, xy, offsets)]
+    if not len(pairs):
+        return planes
+    # Connected groups, by propagating the smallest number along the pairs.
+    label = np.arange(n)
+    a, b = pairs[:, 0], pairs[:, 1]
+    while True:
+        before = label.copy()
+        low = np.minimum(label[a], label[b])
+        np.minimum.at(label, a, low)
+        np.minimum.at(label, b, low)
+        label = label[label]
+        if (label == before).all():
+            break
+    return planes[label]
+
+
+def _same_plane_at_vertices(pairs, planes, xy, offsets) -> np.ndarray:
+    """For pairs (i, j): do the keys of planes i and j agree at every vertex of both?"""
+    counts = np.diff(offsets)
+    ok = np.ones(len(pairs), dtype=bool)
+    for own, other in ((0, 1), (1, 0)):
+        k, o = pairs[:, own], pairs[:, other]
+        n_v = counts[k]
+        vertex = np.repeat(offsets[k], n_v) + (np.arange(n_v.sum()) - np.repeat(np.cumsum(n_v) - n_v, n_v))
+        x, y = xy[vertex, 0], xy[vertex, 1]
+        pk, po = planes[np.repeat(k, n_v)], planes[np.repeat(o, n_v)]
+        key_k = pk[:, 0] * x + pk[:, 1] * y + pk[:, 2]
+        key_o = po[:, 0] * x + po[:, 1] * y + po[:, 2]
+        bad = np.abs(key_k - key_o) > COPLANAR_TOLERANCE * np.maximum(np.abs(key_k), np.abs(key_o))
+        ok &= np.add.reduceat(bad, np.concatenate([[0], np.cumsum(n_v)[:-1]])) == 0
+    return ok
 
 
 def _clip_near(poly: np.ndarray, near: float) -> np.ndarray:
@@ -260,22 +353,26 @@ def _planes(pts, offsets):
     # Twice the area against the sum of squared edge lengths: scale-free, and
     # zero for collinear or repeated points.
     edges2 = np.add.reduceat(dx * dx + dy * dy + dz * dz, starts)
-    length = np.sqrt(np.einsum("ij,ij->i", normal, normal))
-    small = length <= DEGENERATE_AREA * edges2
-    # Newell's normal cancels for outlines that cross themselves (a bow tie):
-    # take the largest fan cross product there instead.
-    for k in np.flatnonzero(small & (edges2 > 0)):
+    length = np.sqrt(_dot_rows(normal, normal))
+    # Newell's normal cancels for outlines that cross themselves (a bow tie),
+    # and where it nearly cancels what is left is mostly rounding (a figure
+    # eight far from the origin): where it is short and the largest fan cross
+    # product is longer, take that instead.  (For a triangle they are the same.)
+    short = (length <= FAN_CHECK_AREA * edges2) & (edges2 > 0) & (np.diff(offsets) > 3)
+    for k in np.flatnonzero(short):
         poly = pts[offsets[k]:offsets[k + 1]]
         cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
-        best = cross[np.argmax(np.linalg.norm(cross, axis=1))]
-        normal[k] = best
-        length[k] = np.linalg.norm(best)
+        best = cross[np.argmax(_dot_rows(cross, cross))]
+        best_length = np.sqrt(_dot_rows(best, best))
+        if best_length > length[k]:
+            normal[k] = best
+            length[k] = best_length
     degenerate = length <= DEGENERATE_AREA * edges2
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = normal / length[:, None]
     unit[degenerate] = (0.0, 0.0, 1.0)
     centroid = np.add.reduceat(pts, starts, axis=0) / np.diff(offsets)[:, None]
-    h = np.einsum("ij,ij->i", unit, centroid)
+    h = _dot_rows(unit, centroid)
     return unit, h, degenerate, centroid
 
 

@@ -5,19 +5,14 @@ option, an output path); every error is one line on standard error.
 """
 from __future__ import annotations
 
-import io
 import json
+import os
 import sys
-import time
 
 import click
-import numpy as np
 
 from halftone import __version__
-from halftone.errors import HalftoneError
-from halftone.image import encode_png, to_uint8, write_atomic
-from halftone.render import RenderOptions, render
-from halftone.scene import load_scene
+from halftone.render import RenderOptions
 
 EXIT_BAD_INPUT = 2
 
@@ -31,13 +26,6 @@ class BadInput(click.ClickException):
         click.echo(f"halftone: error: {self.format_message()}", err=True)
 
 
-def _write(path: str, data: bytes, what: str) -> None:
-    try:
-        write_atomic(path, data)
-    except OSError as e:
-        raise BadInput(f"cannot write {what} {path}: {e.strerror or e}") from None
-
-
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="halftone")
 def main():
@@ -49,58 +37,169 @@ def main():
       halftone render scenes/cubes.json -o cubes.png
       halftone render scenes/cubes.json -o cubes.png --ids cubes-ids.npy --stats -
       halftone render scenes/cubes.json -o big.png --width 2048 --height 2048
+      halftone render scenes/*.json -o out/ --keep-going
+      halftone compare golden/ out/ --tolerance 1 --diff diffs/
     """
 
 
 @main.command("render")
-@click.argument("scene", type=click.Path(dir_okay=False, allow_dash=True))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="PNG file to write (8-bit gray when every colour is gray, else RGB).")
-@click.option("--ids", "ids_path", type=click.Path(dir_okay=False),
-              help="Also write the visible-polygon map: int32 (height, width) .npy, -1 for none.")
+@click.argument("scenes", nargs=-1, type=click.Path(allow_dash=True))
+@click.option("-o", "--output", required=True, type=click.Path(allow_dash=True),
+              help="PNG file to write ('-': standard output), or a folder (ending in /, or with several "
+                   "scenes) to get one PNG per scene, named after it.")
+@click.option("--ids", "ids_path", type=click.Path(),
+              help="Also write the visible-polygon map: int32 (height, width) .npy, -1 for none "
+                   "(a folder in a batch).")
 @click.option("--width", type=click.IntRange(min=1), help="Image width in pixels (overrides the scene).")
 @click.option("--height", type=click.IntRange(min=1), help="Image height in pixels (overrides the scene).")
-@click.option("--stats", "stats_path", type=click.Path(dir_okay=False, allow_dash=True),
-              help="Write phase times and subdivision counts as JSON ('-': standard error).")
-def render_command(scene, output, ids_path, width, height, stats_path):
-    """Render SCENE (a JSON scene file) to a PNG.
+@click.option("--stats", "stats_path", type=click.Path(allow_dash=True),
+              help="Write phase times and subdivision counts as JSON ('-': standard error; a folder in a batch).")
+@click.option("--manifest", type=click.Path(allow_dash=True),
+              help="Also render the scenes listed in this file, one path a line ('-': standard input).")
+@click.option("-j", "--jobs", type=click.IntRange(min=1),
+              help="Scenes rendered at once, in worker processes (default: the number of cores).")
+@click.option("--keep-going", is_flag=True, help="After a scene fails, render the rest (default: stop).")
+@click.option("--mode", type=click.Choice(["lines", "gray", "color", "specular"]),
+              help="Display mode (overrides the scene's): Figure 5a lines, 5b gray, 5c color, 5d specular.")
+@click.option("--falloff", type=click.Choice(["none", "r", "r2", "sqrt"]),
+              help="Distance falloff f(r) of every material (overrides the scene's).")
+@click.option("--highlight", type=click.Choice(["paper", "phong", "blinn"]),
+              help="Highlight of every material in specular mode (overrides the scene's).")
+@click.option("--bit-depth", type=click.Choice(["8", "16"]), help="Bits per PNG sample (overrides the scene's).")
+@click.option("--scheduler", metavar="ADDRESS",
+              help="Render on Dask distributed workers: tcp://HOST:PORT, or 'local' for a local cluster "
+                   "of --jobs workers (needs halftone[dask]).")
+def render_command(scenes, output, ids_path, width, height, stats_path, manifest, jobs, keep_going,
+                   mode, falloff, highlight, bit_depth, scheduler):
+    """Render SCENES (JSON scene files, '-' for standard input) to PNG.
+
+    One scene and -o FILE.png (or -o -) renders it there; with -o DIR/ every
+    scene becomes DIR/NAME.png, rendered in parallel, with a progress bar on a
+    terminal (else one line per scene) and a summary on standard error.
+    Exit codes: 0 all rendered, 2 bad input (a scene, an option, an output
+    path), 1 another failure.
 
     \b
     Examples:
       halftone render scenes/cubes.json -o cubes.png
       halftone render scene.json -o out.png --ids ids.npy --stats stats.json
+      halftone render scenes/*.json -o out/ --jobs 2 --keep-going
+      find scenes -name '*.json' | halftone render --manifest - -o out/
+      halftone render - -o - < scene.json > picture.png
     """
+    from halftone import batch
+
+    scene_list = list(scenes)
+    if manifest:
+        if manifest == "-" and "-" in scene_list:
+            raise BadInput("standard input cannot hold both the manifest and a scene")
+        try:
+            scene_list += batch.read_manifest(manifest)
+        except batch.BatchError as e:
+            raise BadInput(str(e)) from None
+    if not scene_list:
+        raise BadInput("no scenes to render: give scene files or --manifest")
+    options = RenderOptions(width=width, height=height, mode=mode, falloff=falloff, highlight=highlight,
+                            bit_depth=int(bit_depth) if bit_depth else None)
+    single = output == "-" or (len(scene_list) == 1 and not batch.is_folder(output) and not scheduler)
+    if single:
+        if len(scene_list) > 1:
+            raise BadInput(f"-o -: {len(scene_list)} scenes cannot all go to standard output; give a folder")
+        _render_one(scene_list[0], output, ids_path, stats_path, options)
+        return
+
     try:
-        t0 = time.perf_counter()
-        if scene == "-":
-            parsed = load_scene("<stdin>", text=sys.stdin.read())
-        else:
-            parsed = load_scene(scene)
-        parse_s = time.perf_counter() - t0
-        options = RenderOptions(width=width, height=height)
-        result = render(parsed, options)
-    except HalftoneError as e:
+        if scheduler and not batch.is_folder(output) and len(scene_list) == 1:
+            raise batch.BatchError("--scheduler writes into a folder: give -o DIR/")
+        planned = batch.plan_jobs(scene_list, output, ids_path, stats_path)
+        executor = batch.make_executor(jobs, scheduler, len(planned))
+    except batch.BatchError as e:
         raise BadInput(str(e)) from None
-    except ValueError as e:  # options the scene cannot take (e.g. a size over the limit)
-        raise BadInput(str(e)) from None
+    reporter = batch.Reporter(len(planned), stream=sys.stderr)
+    result = batch.run_batch(planned, options, executor, keep_going=keep_going, reporter=reporter)
+    reporter.finish(result)
+    sys.exit(result.exit_code)
 
-    t0 = time.perf_counter()
-    png = encode_png(to_uint8(result.image))
-    if ids_path:
-        buffer = io.BytesIO()
-        np.save(buffer, result.ids)
-        _write(ids_path, buffer.getvalue(), "ids file")
-    _write(output, png, "image")
-    encode_s = time.perf_counter() - t0
 
-    if stats_path:
-        stats = dict(result.stats)
-        stats["time_s"] = {"parse": parse_s, **stats["time_s"], "encode": encode_s}
-        text = json.dumps(stats, indent=2) + "\n"
-        if stats_path == "-":
-            click.echo(text, err=True, nl=False)
-        else:
-            _write(stats_path, text.encode(), "stats file")
+def _render_one(scene, output, ids_path, stats_path, options):
+    """One scene to one PNG file (or standard output)."""
+    from halftone import batch
+
+    if ids_path == "-":
+        raise BadInput("--ids -: the ids map needs a file")
+    out = batch.render_file(scene, options, want_ids=bool(ids_path))
+    if isinstance(out, batch.Failure):
+        _fail(out)
+    job = batch.Job(scene=scene, output=output, ids=ids_path, stats=stats_path)
+    failure = batch.write_outputs(job, out, stdout=getattr(sys.stdout, "buffer", sys.stdout),
+                                  stderr=sys.stderr)
+    if failure:
+        _fail(failure)
+
+
+def _fail(failure):
+    error = BadInput(failure.message)
+    error.exit_code = failure.code
+    raise error
+
+
+@main.command("compare")
+@click.argument("a", type=click.Path())
+@click.argument("b", type=click.Path())
+@click.option("--tolerance", type=click.FloatRange(min=0), default=0.0, show_default=True,
+              help="Levels (0-255) a channel may differ by before its pixel counts as differing.")
+@click.option("--max-fraction", type=click.FloatRange(0, 1), default=0.0, show_default=True,
+              help="Share of pixels that may differ (beyond --tolerance) for the images to be the same.")
+@click.option("--max-rms", type=click.FloatRange(min=0), help="Also require the RMS difference (levels) to be at most this.")
+@click.option("--min-ssim", type=click.FloatRange(max=1), help="Also require the SSIM to be at least this.")
+@click.option("--diff", "diff_path", type=click.Path(),
+              help="Write a picture of where they differ (a folder when comparing folders).")
+@click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON, for machines.")
+def compare_command(a, b, tolerance, max_fraction, max_rms, min_ssim, diff_path, as_json):
+    """Compare picture A with B (e.g. a golden image), or folder A with folder B.
+
+    Prints max abs difference, RMS, the pixels differing by more than
+    --tolerance and SSIM.  Exit codes: 0 the same within the tolerance,
+    1 different, 2 error (a missing file, different sizes).
+
+    \b
+    Examples:
+      halftone compare golden/cubes.png out/cubes.png
+      halftone compare golden/ out/ --tolerance 2 --max-fraction 0.001 --diff diffs/
+      halftone compare golden.png new.png --min-ssim 0.99 --json
+    """
+    from halftone import compare
+
+    try:
+        tol = compare.Tolerance(threshold=tolerance, max_fraction=max_fraction, max_rms=max_rms, min_ssim=min_ssim)
+        try:
+            results = compare.compare_paths(a, b, tol, diff_path)
+        except compare.CompareError as e:
+            results = [compare.PairError(a=a, b=b, error=str(e))]
+        several = os.path.isdir(a) and os.path.isdir(b)
+        if several and not results:
+            results = [compare.PairError(a=a, b=b, error=f"no .png files in {a} or {b}")]
+        for r in results:
+            if isinstance(r, compare.PairError):
+                click.echo(f"halftone: error: {r.error}", err=True)
+            elif not as_json:
+                click.echo(r.summary())
+        code = compare.exit_code(results)
+        if as_json:
+            if several:
+                counts = {s: sum(r.status == s for r in results) for s in ("same", "different", "error")}
+                doc = {"a": a, "b": b, "status": ("same", "different", "error")[code],
+                       "pairs": [r.to_json() for r in results], **counts}
+            else:
+                doc = results[0].to_json()
+            click.echo(json.dumps(doc, indent=2))
+        elif several:
+            counts = [sum(r.status == s for r in results) for s in ("same", "different", "error")]
+            click.echo(f"{counts[0]} same, {counts[1]} different, {counts[2]} errors; {len(results)} pairs")
+    except Exception as e:  # a crash must not read as "different" (1) in CI
+        click.echo(f"halftone: error: internal error: {type(e).__name__}: {e}", err=True)
+        code = compare.EXIT_ERROR
+    sys.exit(code)
 
 
 @main.command("bench", add_help_option=False,

@@ -4,10 +4,12 @@ Each record is a square (clipped to the image) and the polygon seen in all of
 it, -1 for background; polygon numbers are the scene's own indices.  For the
 paper's first decision procedure the pixel-size records lie along visible
 edges and visible intersections; the larger ones are areas one polygon fills.
+The second (edge) procedure adds segments: squares split by one line, with a
+polygon on either side.  The third (scan line) writes runs one row high.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -19,13 +21,14 @@ class DisplayFile:
     entries: np.ndarray   # int32 (n, 5): x, y, w, h, polygon (scene index or -1)
     width: int
     height: int
+    segments: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=kernel.SEGMENT_DTYPE))
 
     def __len__(self) -> int:
-        return len(self.entries)
+        return len(self.entries) + len(self.segments)
 
     def scan(self) -> np.ndarray:
         """The visible-polygon map, int32 (height, width), by a raster-order sweep."""
-        return kernel.scan(self.entries, self.width, self.height)
+        return kernel.scan(self.entries, self.width, self.height, self.segments)
 
     def edge_mask(self) -> np.ndarray:
         """Pixels resolved at pixel size: the display file's points (Figure 5a)."""

@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import io
 import os
+import struct
 import tempfile
+import zlib
 
 import numpy as np
 from PIL import Image
@@ -19,6 +21,42 @@ def encode_png(pixels: np.ndarray) -> bytes:
     buffer = io.BytesIO()
     Image.fromarray(pixels).save(buffer, format="PNG", optimize=False, compress_level=6)
     return buffer.getvalue()
+
+
+def to_uint16(image: np.ndarray) -> np.ndarray:
+    """Float picture in [0, 1] to 16-bit."""
+    return np.rint(np.clip(image, 0.0, 1.0) * 65535.0).astype(np.uint16)
+
+
+def encode_png16(pixels: np.ndarray) -> bytes:
+    """16-bit gray (h, w) or RGB (h, w, 3) PNG bytes, no metadata.
+
+    Written here rather than by Pillow, which has no 16-bit RGB mode: the
+    samples big-endian, each row with PNG's "Sub" filter (the difference to
+    the same sample one pixel left, byte by byte), deflated by zlib."""
+    h, w = pixels.shape[:2]
+    channels = 1 if pixels.ndim == 2 else pixels.shape[2]
+    bpp = 2 * channels
+    raw = np.ascontiguousarray(pixels, dtype=">u2").view(np.uint8).reshape(h, w * bpp)
+    rows = np.empty((h, 1 + w * bpp), dtype=np.uint8)
+    rows[:, 0] = 1  # filter type Sub
+    rows[:, 1:1 + bpp] = raw[:, :bpp]
+    np.subtract(raw[:, bpp:], raw[:, :-bpp], out=rows[:, 1 + bpp:])  # wraps mod 256, as PNG wants
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    header = struct.pack(">IIBBBBB", w, h, 16, 0 if channels == 1 else 2, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
+            + chunk(b"IDAT", zlib.compress(rows.tobytes(), 6)) + chunk(b"IEND", b""))
+
+
+def encode_picture(image: np.ndarray, bit_depth: int = 8) -> bytes:
+    """A float picture in [0, 1] as PNG bytes of 8 or 16 bits per sample."""
+    if bit_depth == 16:
+        return encode_png16(to_uint16(image))
+    return encode_png(to_uint8(image))
 
 
 def _umask() -> int:

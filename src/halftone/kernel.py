@@ -63,59 +63,96 @@ class _CPolygons:
         self.struct.planes = ffi.from_buffer("double[]", self.planes)
 
 
+#: numpy view of ``ht_segment``: a display file square split by one line.
+SEGMENT_DTYPE = np.dtype([("x_first", "<f8"), ("dx_dy", "<f8"), ("x", "<i4"), ("y", "<i4"),
+                          ("w", "<i4"), ("h", "<i4"), ("left", "<i4"), ("right", "<i4")])
+assert SEGMENT_DTYPE.itemsize == ffi.sizeof("ht_segment")
+
+#: --method names and their ht_method values.
+METHODS = {"quad": lib.HT_METHOD_QUAD, "edge": lib.HT_METHOD_EDGE, "scanline": lib.HT_METHOD_SCANLINE}
+
+
+@dataclass(frozen=True)
+class Devices:
+    """The paper's inherited information, each switchable for measurement."""
+
+    three_part_list: bool = True   # re-test only what intersected the parent
+    shelve_hidden: bool = True     # shelve polygons hidden behind a front surrounder
+    one_edge_tags: bool = True     # a polygon with one edge in a square: test only that edge
+
+
+_STAT_FIELDS = ("classification_tests", "edge_tests", "depth_tests", "polygons_shelved",
+                "saved_by_three_part_list", "saved_by_shelving", "saved_by_one_edge_tags",
+                "one_line_squares")
+
+
 @dataclass(frozen=True)
 class SubdivisionStats:
     squares_per_level: list
-    classification_tests: int
-    depth_tests: int
-    polygons_shelved: int
-    entries: int
+    polygons_per_level: list
+    counts: dict          # the ht_stats counters named in _STAT_FIELDS
 
 
-def subdivide(polygons: KernelPolygons, width: int, height: int,
-              shelve_hidden: bool = True) -> tuple[np.ndarray, SubdivisionStats]:
-    """Run Warnock's subdivision; return the display file as int32 (n, 5) and stats."""
+def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "quad",
+              devices: Devices = Devices()):
+    """Run the subdivision; return (entries int32 (n, 5), segments SEGMENT_DTYPE (m,), stats)."""
     c = _CPolygons(polygons)
     options = ffi.new("ht_options *")
     lib.ht_default_options(options)
     options.width = width
     options.height = height
-    options.shelve_hidden = 1 if shelve_hidden else 0
-    size = lib.ht_subdivide_scratch_size(c.struct.n_polygons, options)
+    try:
+        options.method = METHODS[method]
+    except KeyError:
+        raise ValueError(f"unknown method {method!r}: expected one of {', '.join(METHODS)}") from None
+    options.shelve_hidden = int(devices.shelve_hidden)
+    options.one_edge_tags = int(devices.one_edge_tags)
+    options.three_part_list = int(devices.three_part_list)
+    size = lib.ht_subdivide_scratch_size(c.struct, options)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
     scratch = np.empty(size, dtype=np.uint8)
     # Every record covers at least one pixel of the image and no two overlap,
     # so width*height records always suffice; untouched pages cost nothing.
-    out = np.empty((width * height, 5), dtype=np.int32)
-    count = ffi.new("int64_t *")
+    entries = np.empty((width * height, 5), dtype=np.int32)
+    segments = np.empty(width * height if method == "edge" else 0, dtype=SEGMENT_DTYPE)
+    out = ffi.new("ht_display_file *")
+    out.entries = ffi.from_buffer("ht_entry[]", entries)
+    out.entries_capacity = entries.shape[0]
+    out.segments = ffi.from_buffer("ht_segment[]", segments) if len(segments) else ffi.NULL
+    out.segments_capacity = len(segments)
     stats = ffi.new("ht_stats *")
-    status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size,
-                              ffi.from_buffer("ht_entry[]", out), out.shape[0], count, stats)
+    status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size, out, stats)
     _check("ht_subdivide", status)
     levels = stats.levels
     result = SubdivisionStats(
         squares_per_level=[int(stats.squares_per_level[i]) for i in range(levels)],
-        classification_tests=int(stats.classification_tests),
-        depth_tests=int(stats.depth_tests),
-        polygons_shelved=int(stats.polygons_shelved),
-        entries=int(stats.entries),
+        polygons_per_level=[int(stats.polygons_per_level[i]) for i in range(levels)],
+        counts={name: int(getattr(stats, name)) for name in _STAT_FIELDS},
     )
-    # A view: the untouched tail of `out` was never paged in.
-    return out[: count[0]], result
+    # Views: the untouched tails were never paged in.
+    return entries[: out.n_entries], segments[: out.n_segments], result
 
 
-def scan(entries: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Scan a display file (int32 (n, 5)) in raster order into an int32 (height, width) map."""
+def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = None) -> np.ndarray:
+    """Scan a display file in raster order into an int32 (height, width) map."""
     entries = _as_c(entries, np.int32, (5,), "entries")
-    n = entries.shape[0]
+    if segments is None:
+        segments = np.empty(0, dtype=SEGMENT_DTYPE)
+    segments = np.ascontiguousarray(segments, dtype=SEGMENT_DTYPE)
+    n = entries.shape[0] + segments.shape[0]
     size = lib.ht_scan_scratch_size(n, width, height)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or entry count out of the kernel's range")
     scratch = np.empty(size, dtype=np.uint8)
     ids = np.empty((height, width), dtype=np.int32)
-    status = lib.ht_scan(ffi.from_buffer("ht_entry[]", entries), n, width, height,
-                         ffi.from_buffer(scratch), size, ffi.from_buffer("int32_t[]", ids))
+    d = ffi.new("ht_display_file *")
+    d.entries = ffi.from_buffer("ht_entry[]", entries) if len(entries) else ffi.NULL
+    d.n_entries = d.entries_capacity = entries.shape[0]
+    d.segments = ffi.from_buffer("ht_segment[]", segments) if len(segments) else ffi.NULL
+    d.n_segments = d.segments_capacity = segments.shape[0]
+    status = lib.ht_scan(d, width, height, ffi.from_buffer(scratch), size,
+                         ffi.from_buffer("int32_t[]", ids))
     _check("ht_scan", status)
     return ids
 

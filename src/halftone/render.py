@@ -17,6 +17,10 @@ from halftone.display_file import DisplayFile
 from halftone.scene import MAX_PIXELS, MAX_SIDE, Scene
 from halftone.shading import shade
 
+#: The decision procedure used unless asked otherwise: the one that wins the
+#: benchmark on most scenes (README, "The three decision procedures").
+DEFAULT_METHOD = "edge"
+
 
 @dataclass(frozen=True)
 class RenderOptions:
@@ -24,7 +28,12 @@ class RenderOptions:
 
     width: Optional[int] = None
     height: Optional[int] = None
-    shelve_hidden: bool = True   # inherited information: shelve polygons hidden behind a front surrounder
+    method: str = DEFAULT_METHOD          # the decision procedure: "quad", "edge" or "scanline"
+    devices: kernel.Devices = kernel.Devices()   # the inherited-information devices in use
+    mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular" (modes.py)
+    falloff: Optional[str] = None         # every material's falloff: "none", "r", "r2", "sqrt"
+    highlight: Optional[str] = None       # every material's highlight: "paper", "phong", "blinn"
+    bit_depth: Optional[int] = None       # PNG samples: 8 or 16 (the scene's bit_depth by default)
 
 
 @dataclass(frozen=True)
@@ -33,6 +42,7 @@ class RenderResult:
     ids: np.ndarray              # int32 (h, w): scene index of the polygon seen at each pixel centre, -1 none
     display_file: DisplayFile
     stats: dict = field(default_factory=dict)
+    bit_depth: int = 8           # bits per PNG sample the picture is meant for (image.encode_picture)
 
 
 def image_size(scene: Scene, options: RenderOptions) -> tuple[int, int]:
@@ -57,20 +67,26 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times["geometry"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    entries, sub = kernel.subdivide(screen.kernel, width, height, shelve_hidden=options.shelve_hidden)
+    entries, segments, sub = kernel.subdivide(screen.kernel, width, height, method=options.method,
+                                              devices=options.devices)
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    kernel_ids = kernel.scan(entries, width, height)
+    kernel_ids = kernel.scan(entries, width, height, segments)
     times["scan"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    image = shade(scene, screen, kernel_ids)
+    shading_stats = {}
+    image = shade(scene, screen, kernel_ids, mode=options.mode, falloff=options.falloff,
+                  highlight=options.highlight, stats=shading_stats)
     # Kernel polygon numbers back to the scene's indices, for the map and the display file.
     lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
     ids = lookup[kernel_ids]
     scene_entries = entries.copy()
     scene_entries[:, 4] = lookup[entries[:, 4]]
+    scene_segments = segments.copy()
+    scene_segments["left"] = lookup[segments["left"]]
+    scene_segments["right"] = lookup[segments["right"]]
     times["shade"] = time.perf_counter() - t
 
     stats = {
@@ -79,12 +95,14 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         "polygons": scene.n_polygons,
         "polygons_dropped": screen.dropped,
         "polygons_culled": {"behind_eye": screen.culled_behind, "off_image": screen.culled_outside},
+        "method": options.method,
         "squares_per_level": sub.squares_per_level,
-        "classification_tests": sub.classification_tests,
-        "depth_tests": sub.depth_tests,
-        "polygons_shelved": sub.polygons_shelved,
-        "display_file_entries": sub.entries,
+        "polygons_per_level": sub.polygons_per_level,
+        **sub.counts,
+        "display_file": {"squares": len(entries), "segments": len(segments)},
+        "shading": shading_stats,
         "time_s": times,
     }
-    return RenderResult(image=image, ids=ids, display_file=DisplayFile(scene_entries, width, height),
-                        stats=stats)
+    display_file = DisplayFile(scene_entries, width, height, segments=scene_segments)
+    return RenderResult(image=image, ids=ids, display_file=display_file, stats=stats,
+                        bit_depth=options.bit_depth or scene.bit_depth)

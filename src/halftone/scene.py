@@ -17,6 +17,12 @@ from typing import Any, Optional
 import numpy as np
 
 from halftone.errors import SceneError
+from halftone.objects import PAPER_FORM_KEYS, paper_form_vertices, parse_objects
+from halftone import materials as _materials
+from halftone.atmosphere import Atmosphere, parse_atmosphere
+from halftone.materials import Material, MaterialTable
+from halftone.modes import LineStyle, parse_bit_depth, parse_line_style, parse_mode
+from halftone.overlay import overlay_colors, parse_overlay
 
 # Scene-wide limits, refused up front rather than by running out of memory.
 MAX_PIXELS = 1 << 26          # 64 Mpixel, e.g. 8192 x 8192
@@ -26,11 +32,11 @@ MAX_FILE_BYTES = 1 << 31      # 2 GiB of JSON
 DEFAULT_WIDTH = 512
 DEFAULT_HEIGHT = 512
 
-_TOP_KEYS = {"width", "height", "background", "camera", "lights", "polygons", "material"}
+_TOP_KEYS = {"width", "height", "background", "camera", "lights", "polygons", "material", "objects",
+             "mode", "materials", "lines", "bit_depth", "atmosphere", "overlay"}
 _CAMERA_KEYS = {"eye", "target", "up", "projection", "fov", "scale", "near"}
 _LIGHT_KEYS = {"position", "direction", "color", "intensity"}
-_POLYGON_KEYS = {"vertices", "color"}
-_MATERIAL_KEYS = {"K", "M"}
+_POLYGON_KEYS = {"vertices", "color", "material"} | PAPER_FORM_KEYS
 
 
 @dataclass(frozen=True)
@@ -55,14 +61,6 @@ class Light:
 
 
 @dataclass(frozen=True)
-class Material:
-    """The paper's first shading rule ``s = K |cos theta| + M`` (scene-wide)."""
-
-    K: float = 0.8
-    M: float = 0.2
-
-
-@dataclass(frozen=True)
 class Scene:
     source: str
     width: int
@@ -75,6 +73,14 @@ class Scene:
     offsets: np.ndarray             # int64 (n_polygons + 1,): polygon k is vertices[offsets[k]:offsets[k+1]]
     colors: np.ndarray              # float64 (n_polygons, 3)
     extra: dict = field(default_factory=dict)
+    materials: Optional[np.ndarray] = None  # float64 (n_polygons, 2): K, M per polygon; None: `material` for all
+    # How the picture is made (materials.py, modes.py, atmosphere.py):
+    mode: Optional[str] = None              # "lines", "gray", "color", "specular"; None: gray or color
+    material_table: Optional[MaterialTable] = None  # every polygon's material; None: `material` for all
+    atmosphere: Optional[Atmosphere] = None
+    line_style: LineStyle = field(default_factory=LineStyle)
+    bit_depth: int = 8
+    overlay: tuple = ()                     # lines and text drawn over the picture (overlay.py)
 
     @property
     def n_polygons(self) -> int:
@@ -87,7 +93,25 @@ class Scene:
             rgb = np.asarray(rgb).reshape(-1, 3)
             return bool(np.all(rgb == rgb[:, :1]))
         return (gray(self.background) and gray(self.colors)
-                and all(gray(light.color) for light in self.lights))
+                and all(gray(light.color) for light in self.lights)
+                and all(gray(c) for c in self.extra_colors()))
+
+    def extra_colors(self) -> list:
+        """Colours beyond the core's: materials' M_color, the fog, the line style."""
+        out = []
+        if self.material_table is not None:
+            out += [m.M_color for m in self.material_table.used() if m.M_color is not None]
+        if self.atmosphere is not None:
+            out += [self.atmosphere.fog_rgb(self.background), self.atmosphere.density]
+        if self.mode == "lines":
+            out += [self.line_style.line_rgb(), self.line_style.background_rgb()]
+        return out + overlay_colors(self.overlay)
+
+    def material_of_all(self) -> MaterialTable:
+        """The material table, also when every polygon has the scene's material."""
+        if self.material_table is not None:
+            return self.material_table
+        return _materials.uniform_table(self.material, self.n_polygons)
 
 
 # --- Reading ------------------------------------------------------------------
@@ -125,9 +149,15 @@ def load_json(path: str, text: Optional[str] = None) -> Any:
         raise SceneError(source, "", "invalid JSON: nested too deeply") from None
 
 
-def load_scene(path: str, text: Optional[str] = None) -> Scene:
-    """Read and validate the scene file at ``path`` (or the given text under that name)."""
-    return parse_scene(load_json(path, text), source=path)
+def load_scene(path: str, text: Optional[str] = None, base_dir: Optional[str] = None) -> Scene:
+    """Read and validate the scene file at ``path`` (or the given text under that name).
+
+    Mesh files of ``objects`` are found relative to ``base_dir``: by default
+    the scene file's folder, or the current one for given text.
+    """
+    if base_dir is None and text is None:
+        base_dir = os.path.dirname(os.path.abspath(path))
+    return parse_scene(load_json(path, text), source=path, base_dir=base_dir)
 
 
 # --- Validation ---------------------------------------------------------------
@@ -221,8 +251,12 @@ def _describe_list(value) -> str:
     return _kind(value)
 
 
-def parse_scene(data: Any, source: str = "<scene>") -> Scene:
-    """Validate a decoded scene (a dict as from JSON) and build its arrays."""
+def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = None) -> Scene:
+    """Validate a decoded scene (a dict as from JSON) and build its arrays.
+
+    The polygons of ``polygons`` come first, then those of each of ``objects``
+    in turn (mesh files relative to ``base_dir``, default the current folder).
+    """
     check = _Checker(source)
     top = check.object(data, "", _TOP_KEYS)
 
@@ -235,9 +269,29 @@ def parse_scene(data: Any, source: str = "<scene>") -> Scene:
     lights = _parse_lights(check, top.get("lights"), camera)
     material = _parse_material(check, top.get("material", {}))
     vertices, offsets, colors = _parse_polygons(check, top.get("polygons", []))
+    resolver = _materials.MaterialResolver(check, material, _materials.parse_named(check, top.get("materials", {}), material))
+    material_index = [_materials.polygon_materials(check, top.get("polygons", []), colors, resolver)]
+    materials = None
+    if "objects" in top:
+        o_vertices, o_offsets, o_colors, o_materials = parse_objects(check, top["objects"], base_dir, material)
+        if len(o_colors):
+            materials = np.concatenate([np.tile([material.K, material.M], (len(colors), 1)), o_materials])
+            if (materials == (material.K, material.M)).all():
+                materials = None
+            offsets = np.concatenate([offsets, o_offsets[1:] + offsets[-1]])
+            vertices = np.concatenate([vertices, o_vertices])
+            colors = np.concatenate([colors, o_colors])
+            material_index.append(_materials.table_from_km(resolver, o_materials))
+    index = np.concatenate(material_index)
+    table = resolver.table(index) if index.any() else None
     return Scene(source=source, width=width, height=height, background=background,
                  camera=camera, lights=lights, material=material,
-                 vertices=vertices, offsets=offsets, colors=colors)
+                 vertices=vertices, offsets=offsets, colors=colors, materials=materials,
+                 mode=parse_mode(check, top.get("mode")), material_table=table,
+                 atmosphere=parse_atmosphere(check, top.get("atmosphere")),
+                 line_style=parse_line_style(check, top.get("lines")),
+                 bit_depth=parse_bit_depth(check, top.get("bit_depth")),
+                 overlay=parse_overlay(check, top.get("overlay"), len(offsets) - 1))
 
 
 def _parse_camera(check: _Checker, value) -> Camera:
@@ -289,10 +343,7 @@ def _parse_lights(check: _Checker, value, camera: Camera) -> tuple:
 
 
 def _parse_material(check: _Checker, value) -> Material:
-    mat = check.object(value, "material", _MATERIAL_KEYS)
-    K = check.number(mat.get("K", Material.K), "material.K", 0)
-    M = check.number(mat.get("M", Material.M), "material.M", 0)
-    return Material(K=K, M=M)
+    return _materials.parse_material(check, value, "material", Material(), _materials.SCENE_MATERIAL_KEYS)
 
 
 def _parse_polygons(check: _Checker, value):
@@ -307,6 +358,10 @@ def _parse_polygons(check: _Checker, value):
         if type(poly) is not dict or not poly.keys() <= allowed:
             check.object(poly, f"polygons[{i}]", allowed)
         vs = poly.get("vertices")
+        if vs is None and not poly.keys().isdisjoint(PAPER_FORM_KEYS):
+            vs = paper_form_vertices(check, poly, f"polygons[{i}]")
+        elif "vertices" in poly and not poly.keys().isdisjoint(PAPER_FORM_KEYS):
+            paper_form_vertices(check, poly, f"polygons[{i}]")  # names the clash
         if type(vs) is not list or len(vs) < 3:
             if vs is None:
                 check.fail(f"polygons[{i}]", "missing key vertices")

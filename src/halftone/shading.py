@@ -1,75 +1,143 @@
-"""Shading functions of the paper, evaluated per polygon over the scanned picture.
+"""Shading: the display file's picture under the scene's display mode.
 
-The rule here is the paper's first: ``s = K |cos theta| + M``, theta the angle
-between the ray from a light to the surface point and the polygon's normal
-(polygons are two-sided, hence the absolute value), times the polygon's
-colour.  With several lights the K terms add, each weighted by the light's
-colour and intensity.
-
-Only what varies is evaluated per pixel.  A directional light makes theta
-constant over a polygon, so its term is computed once per polygon.  A point
-light at L seen on the plane ``n . X = h`` gives
-``|cos theta| = |h - n . L| / |X - L|``: the numerator is per polygon, and only
-the distance ``|X - L|`` is computed at each pixel centre where the polygon is
-seen.  A gray scene is shaded in one channel, not three.
+The paper's scanner puts each polygon's shading function into effect along
+the scan line from each display-file point until the next.  Here the scan
+goes down the picture in bands of rows; in each band every pixel first takes
+its polygon's once-per-polygon value from a table (the value of every
+polygon whose shading does not vary over it, and the background), and then
+the pixels of polygons whose shading does vary (a point light's distance and
+angle, a view-dependent highlight, fog) are evaluated per pixel centre, and
+only those.  The formulas are in ``lighting.py``; ``lines`` mode (Figure 5a)
+is ``lines.py`` and computes no lighting at all.  A gray picture is shaded in
+one channel.  Values leave the display's range 0..1 only through the
+materials' constants; they are clamped, and counted for ``--stats``.
 """
 from __future__ import annotations
+
+from typing import Optional
 
 import numpy as np
 
 from halftone.camera import ScreenPolygons
+from halftone.lighting import LightingModel, to_channels
+from halftone.lines import line_points
+from halftone.overlay import Canvas, draw
 from halftone.scene import Scene
 
+#: Pixels per band of rows: the band's temporaries stay small and are reused.
+BAND_PIXELS = 1 << 14
 
-def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray) -> np.ndarray:
-    """The picture in [0, 1]: (height, width) for a gray scene, else (height, width, 3).
+
+def resolve_mode(scene: Scene, mode: Optional[str] = None) -> str:
+    """The display mode: as asked, else the scene's, else gray or color by its colours."""
+    mode = mode or scene.mode
+    if mode is None:
+        mode = "gray" if scene.is_gray else "color"
+    return mode
+
+
+def picture_channels(scene: Scene, mode: str) -> int:
+    """1 for a gray picture, 3 for colour."""
+    if mode == "gray":
+        return 1
+    if mode == "lines":
+        style = scene.line_style
+        rgb = np.stack([style.line_rgb(), style.background_rgb()])
+        return 1 if np.all(rgb == rgb[:, :1]) else 3
+    return 1 if scene.is_gray else 3
+
+
+def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
+          mode: Optional[str] = None, falloff: Optional[str] = None, highlight: Optional[str] = None,
+          stats: Optional[dict] = None) -> np.ndarray:
+    """The picture in [0, 1]: (height, width) when gray, else (height, width, 3).
 
     ``kernel_ids`` is the scanned map of screen polygon numbers (-1: background).
+    ``mode``, ``falloff`` and ``highlight`` override the scene's; what was
+    evaluated goes into ``stats`` (a dict) if given.
     """
-    view = screen.view
+    mode = resolve_mode(scene, mode)
+    channels = picture_channels(scene, mode)
     height, width = kernel_ids.shape
-    gray = scene.is_gray
-    channels = slice(0, 1) if gray else slice(0, 3)
-    n_channels = 1 if gray else 3
-    n = len(screen.source_index)
-    colors = scene.colors[screen.source_index][:, channels] if n else np.zeros((0, 3))[:, channels]
-    K, M = scene.material.K, scene.material.M
+    info = {"mode": mode, "channels": channels}
+    if mode == "lines":
+        image = _lines(scene, screen, kernel_ids, channels, info)
+    else:
+        image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info)
+    if scene.overlay:
+        info["overlay"] = _overlay(scene, screen, kernel_ids, image, channels, mode)
+    if stats is not None:
+        stats.update(info)
+    return _shape(image, height, width, channels == 1)
 
-    image = np.empty((height * width, n_channels))
-    image[...] = scene.background[channels]
 
-    flat = np.flatnonzero(kernel_ids.ravel() >= 0)
-    if len(flat) == 0:
-        return _shape(image, height, width, gray)
-    ids = kernel_ids.ravel()[flat]
+def _lines(scene, screen, kernel_ids, channels, info) -> np.ndarray:
+    style = scene.line_style
+    height, width = kernel_ids.shape
+    points = line_points(kernel_ids, screen.kernel.planes)
+    image = np.empty((height * width, channels))
+    image[...] = to_channels(style.background_rgb(), channels)
+    image[points.ravel()] = to_channels(style.line_rgb(), channels)
+    info.update({"lighting": False, "points_drawn": int(np.count_nonzero(points))})
+    return image
 
-    # Directional lights: one value per polygon.
-    per_polygon = np.zeros((n, n_channels))
-    point_lights = []
-    for light in scene.lights:
-        weight = (light.intensity * light.color)[channels]
-        if light.direction is not None:
-            d = view.direction_to_view(light.direction)[0]
-            d = d / np.linalg.norm(d)
-            per_polygon += np.abs(_dot(screen.normals, d))[:, None] * weight
-        else:
-            point_lights.append((view.to_view(light.position)[0], weight))
-    light_sum = per_polygon[ids]
 
-    if point_lights:
-        points = _surface_points(screen, flat, ids, width)
-        for position, weight in point_lights:
-            numerator = np.abs(screen.plane_h - _dot(screen.normals, position))[ids]
-            distance = np.sqrt(sum((points[i] - position[i]) ** 2 for i in range(3)))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                cos = numerator / distance
-            cos[~(distance > 0)] = 1.0  # the light on the surface itself
-            np.minimum(cos, 1.0, out=cos)  # rounding only
-            light_sum = light_sum + cos[:, None] * weight
+def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info) -> np.ndarray:
+    height, width = kernel_ids.shape
+    model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
+    image = np.empty((height * width, channels))
+    band_rows = max(1, BAND_PIXELS // width)
+    any_varies = bool(model.varies.any())
+    runs = per_pixel = clamped = 0
+    for r0 in range(0, height, band_rows):
+        r1 = min(height, r0 + band_rows)
+        rows = kernel_ids[r0:r1]
+        ids = rows.ravel()
+        out = image[r0 * width:r1 * width]
+        runs += (r1 - r0) + int(np.count_nonzero(rows[:, 1:] != rows[:, :-1]))
+        np.take(model.table, ids, axis=0, out=out)     # -1, the background, is the table's last row
+        if any_varies:
+            sel = np.flatnonzero(model.varies[ids])
+            if len(sel):
+                per_pixel += len(sel)
+                out[sel] = model.evaluate(sel + r0 * width, ids[sel], width)
+        outside = (out < 0.0) | (out > 1.0)
+        if outside.any():
+            clamped += int(np.count_nonzero(outside.any(axis=1)))
+            np.clip(out, 0.0, 1.0, out=out)
+    info.update({
+        "lighting": True,
+        "runs": runs,
+        "pixels_per_polygon": int(np.count_nonzero(kernel_ids >= 0)) - per_pixel,
+        "pixels_per_pixel": per_pixel,
+        "evaluated": {
+            "falloff": sorted({f for f in _names(model.falloff, "falloff") if f != "none"}),
+            "highlight": sorted(_names(model.highlight[model.W > 0], "highlight")) if model.specular else [],
+            "fog": model.fog is not None,
+            **model.counts,
+        },
+        "pixels_clamped": clamped,
+    })
+    return image
 
-    image[flat] = colors[ids] * (K * light_sum + M)
+
+def _overlay(scene, screen, kernel_ids, image, channels, mode) -> dict:
+    fog = None
+    atmosphere = scene.atmosphere
+    if mode != "lines" and atmosphere is not None and not atmosphere.is_clear:
+        density = atmosphere.density if channels == 3 else to_channels(atmosphere.density, 1)
+        fog = (atmosphere, to_channels(atmosphere.fog_rgb(scene.background), channels), density)
+    canvas = Canvas(image, kernel_ids, screen, channels, to_channels, fog)
+    draw(scene.overlay, canvas, scene)
     np.clip(image, 0.0, 1.0, out=image)
-    return _shape(image, height, width, gray)
+    return {"items": len(scene.overlay), "pixels_drawn": canvas.drawn, "pixels_hidden": canvas.hidden}
+
+
+def _names(codes: np.ndarray, kind: str) -> set:
+    from halftone.materials import FALLOFFS, HIGHLIGHTS
+
+    names = FALLOFFS if kind == "falloff" else HIGHLIGHTS
+    return {names[c] for c in np.unique(codes)}
 
 
 def _dot(vectors: np.ndarray, v: np.ndarray) -> np.ndarray:

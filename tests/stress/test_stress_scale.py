@@ -1,0 +1,68 @@
+"""Scale and position do not change the picture: the same scene at 1e-6 and 1e6
+units, and moved by 1e6 with its camera, gives the same visible-polygon map.
+
+Scaling by a power of two is exact in binary, so there the maps must be equal
+at every pixel.  Scaling by 1e-6 or 1e6 and moving by 1e6 round the
+coordinates, so there the map must equal both the unscaled one and the
+reference's for the transformed scene, except at pixels that either
+reference calls ambiguous.
+"""
+import numpy as np
+import pytest
+
+from halftone.kernel import METHODS
+from halftone.render import RenderOptions, render
+from halftone.scene import parse_scene
+from reference import reference_ids
+from stress_scenes import SCENES, scaled, translated
+
+# many_vertices is left out only for time: its reference takes seconds.
+NAMES = sorted(set(SCENES) - {"many_vertices"})
+
+ROUNDED = {
+    "scale 1e-6": lambda d: scaled(d, 1e-6),
+    "scale 1e6": lambda d: scaled(d, 1e6),
+    "move 1e6": lambda d: translated(d, [1e6, -1e6, 1e6]),
+}
+
+
+def ids(data, method=None):
+    options = RenderOptions(method=method) if method else RenderOptions()
+    return render(parse_scene(data), options).ids
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("exponent", [-20, 20])
+def test_power_of_two_scale_gives_the_same_map_exactly(name, exponent):
+    data = SCENES[name]()
+    for method in sorted(METHODS):
+        base = ids(data, method)
+        other = ids(scaled(data, 2.0 ** exponent), method)
+        assert (other == base).all(), f"{name} x 2^{exponent} ({method}): {(other != base).sum()} pixels changed"
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("how", sorted(ROUNDED))
+def test_rounded_scale_and_move_give_the_same_map(name, how):
+    data = SCENES[name]()
+    moved = ROUNDED[how](data)
+    _, ambiguous_base = reference_ids(data)
+    want, ambiguous = reference_ids(moved)
+    for method in sorted(METHODS):
+        base = ids(data, method)
+        got = ids(moved, method)
+        off_reference = (got != want) & ~ambiguous
+        assert not off_reference.any(), \
+            f"{name}, {how} ({method}): {off_reference.sum()} pixels differ from the reference"
+        changed = (got != base) & ~ambiguous & ~ambiguous_base
+        assert not changed.any(), f"{name}, {how} ({method}): {changed.sum()} pixels changed"
+
+
+def test_huge_coordinates_far_from_the_origin():
+    # A scene a million units across, a billion units from the origin.
+    data = translated(scaled(SCENES["random_perspective"](), 1e6), [1e9, 2e9, -1e9])
+    base = ids(SCENES["random_perspective"]())
+    got = ids(data)
+    want, ambiguous = reference_ids(data)
+    assert not ((got != want) & ~ambiguous).any()
+    assert (got == base).mean() > 0.99
