@@ -81,6 +81,9 @@ typedef struct ht_options {
                                 test that edge only                           */
     int32_t three_part_list; /* 1 (default): a square re-tests only what
                                 intersected its parent; 0: every polygon      */
+    int32_t threads;         /* 1 (default) .. 64: squares (or rows, for the
+                                scan-line method) run on this many threads;
+                                the display file is the same for any number  */
 } ht_options;
 
 /* One display file record: a square the subdivision resolved, clipped to the
@@ -149,10 +152,15 @@ int ht_winding(const ht_polygons *polygons, int64_t k, double x, double y);
  * the arguments are out of range. */
 size_t ht_subdivide_scratch_size(const ht_polygons *polygons, const ht_options *options);
 
+/* Records each array of the display file must have room for: width*height
+ * (every record covers a pixel of its own), plus a few with threads. */
+int64_t ht_display_file_capacity(const ht_options *options);
+
 /* Warnock's subdivision of the smallest power-of-two square holding the image,
  * in prefix order (or, for HT_METHOD_SCANLINE, of each scan line in halves).
- * Writes the display file; capacities of width*height records each always
- * suffice (every record covers a pixel of its own).  stats may be NULL. */
+ * Writes the display file, whose arrays must have room for
+ * ht_display_file_capacity() records (segments may be NULL for methods other
+ * than HT_METHOD_EDGE).  stats may be NULL. */
 int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
                  void *scratch, size_t scratch_size,
                  ht_display_file *out, ht_stats *stats);

@@ -1,5 +1,6 @@
 /* scanline.c - the third decision procedure: scan lines subdivided in halves. */
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -68,6 +69,14 @@ typedef struct scanline {
     int32_t run_x, run_len, run_polygon, run_row;
 } scanline;
 
+/* A band of rows, run on its own with its records in a region of its own. */
+struct band {
+    int32_t row_first, row_end;
+    int64_t offset, capacity, n_entries;
+    ht_stats stats;
+    int status;
+};
+
 static int levels_for(int32_t width, int32_t *root)
 {
     int32_t side = 1, levels = 1;
@@ -79,14 +88,30 @@ static int levels_for(int32_t width, int32_t *root)
     return levels;
 }
 
+/* Per band of rows: crossings, current edges (two lists), suffix sums,
+ * the row's polygons and list, the surrounder stack. */
+static size_t band_scratch(int64_t n, int64_t nv, int levels)
+{
+    const size_t bytes = (size_t)nv * (sizeof(crossing) + 3 * sizeof(int32_t))
+                       + (size_t)n * (sizeof(row_polygon) + sizeof(line_item))
+                       + ((size_t)n * (size_t)(levels + 1) + 1) * sizeof(int32_t);
+    return (bytes + 15) & ~(size_t)15;
+}
+
+static int32_t band_threads(const ht_options *o)
+{
+    const int32_t t = o->threads < 1 ? 1 : (o->threads > 64 ? 64 : o->threads);
+    return t < o->height ? t : (o->height > 0 ? o->height : 1);
+}
+
 size_t ht__scanline_scratch_size(int64_t n_polygons, int64_t n_vertices, const ht_options *options)
 {
     int32_t root;
     const int levels = levels_for(options->width, &root);
-    const size_t n = (size_t)n_polygons, e = (size_t)n_vertices;
-    return e * (sizeof(edge) + sizeof(crossing) + 3 * sizeof(int32_t))
-         + n * (sizeof(row_polygon) + sizeof(line_item))
-         + ((size_t)n * (size_t)(levels + 1) + 1) * sizeof(int32_t);
+    const int32_t threads = band_threads(options);
+    const size_t edges = ((size_t)n_vertices * sizeof(edge) + 15) & ~(size_t)15;
+    const size_t jobs = threads > 1 ? (size_t)(4 * threads) * sizeof(struct band) : 0;
+    return edges + jobs + (size_t)threads * band_scratch(n_polygons, n_vertices, levels);
 }
 
 static int by_top(const void *a, const void *b)
@@ -302,23 +327,24 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
     }
 }
 
-int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *scratch,
-                 ht_display_file *out, ht_stats *stats)
+/* The rows [row_first, row_end) with their own scratch; records to `out`. */
+static void run_band(const ht_polygons *polygons, const ht_options *options,
+                     const edge *edges, int64_t n_edges, char *scratch,
+                     int32_t row_first, int32_t row_end, ht_display_file *out, ht_stats *stats,
+                     int *status)
 {
     const int64_t n = polygons->n_polygons;
     const int64_t nv = n > 0 ? polygons->offsets[n] : 0;
     int32_t root;
     const int levels = levels_for(options->width, &root);
-    stats->levels = levels;
-
     scanline s;
     memset(&s, 0, sizeof s);
     s.polygons = polygons;
     s.width = options->width;
     s.shelve_hidden = options->shelve_hidden != 0;
     s.three_part_list = options->three_part_list != 0;
-    s.edges = (edge *)scratch;
-    s.cross = (crossing *)(s.edges + nv);
+    s.edges = (edge *)edges;
+    s.cross = (crossing *)scratch;
     s.rows = (row_polygon *)(s.cross + nv);
     s.list = (line_item *)(s.rows + n);
     s.active = (int32_t *)(s.list + n);
@@ -330,37 +356,22 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     s.stats = stats;
     s.status = HT_OK;
 
-    /* The edges, sorted by top y; horizontal ones never cross a row's centre. */
-    int64_t n_edges = 0;
-    const double *xy = polygons->xy;
-    for (int64_t k = 0; k < n; k++) {
-        const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
-        for (int64_t i = b; i < e; i++) {
-            const int64_t j = i + 1 < e ? i + 1 : b;
-            const double ax = xy[2 * i], ay = xy[2 * i + 1], bx = xy[2 * j], by = xy[2 * j + 1];
-            if (ay == by) continue;
-            edge *g = &s.edges[n_edges++];
-            const int down = by > ay;
-            g->y_top = down ? ay : by;
-            g->y_bottom = down ? by : ay;
-            g->x_top = down ? ax : bx;
-            g->dx_dy = (bx - ax) / (by - ay);
-            g->k = (int32_t)k;
-            g->dir = down ? 1 : -1;
-        }
-    }
-    qsort(s.edges, (size_t)n_edges, sizeof(edge), by_top);
-
+    /* The edges already entered by the band's first row */
     int64_t next_edge = 0, n_active = 0;
-    for (int32_t row = 0; row < options->height && s.status == HT_OK; row++) {
+    const double y_start = row_first + 0.5;
+    while (next_edge < n_edges && edges[next_edge].y_top <= y_start) {
+        if (edges[next_edge].y_bottom > y_start) s.active[n_active++] = (int32_t)next_edge;
+        next_edge++;
+    }
+    for (int32_t row = row_first; row < row_end && s.status == HT_OK; row++) {
         const double yc = row + 0.5;
         s.yc = yc;
         /* Enter the edges whose top the row has reached; drop the finished. */
         int64_t kept = 0;
         for (int64_t i = 0; i < n_active; i++)
-            if (s.edges[s.active[i]].y_bottom > yc) s.active_next[kept++] = s.active[i];
-        while (next_edge < n_edges && s.edges[next_edge].y_top <= yc) {
-            if (s.edges[next_edge].y_bottom > yc) s.active_next[kept++] = (int32_t)next_edge;
+            if (edges[s.active[i]].y_bottom > yc) s.active_next[kept++] = s.active[i];
+        while (next_edge < n_edges && edges[next_edge].y_top <= yc) {
+            if (edges[next_edge].y_bottom > yc) s.active_next[kept++] = (int32_t)next_edge;
             next_edge++;
         }
         int32_t *swap = s.active;
@@ -370,7 +381,7 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
 
         /* Crossings of the row's centre line, grouped by polygon, sorted by x */
         for (int64_t i = 0; i < n_active; i++) {
-            const edge *g = &s.edges[s.active[i]];
+            const edge *g = &edges[s.active[i]];
             s.cross[i].x = g->x_top + (yc - g->y_top) * g->dx_dy;
             s.cross[i].k = g->k;
             s.cross[i].dir = g->dir;
@@ -403,5 +414,144 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
         visit_1d(&s, 0, 0, root, 0, 0, 0, n_rows);
         flush_run(&s);
     }
-    return s.status;
+    *status = s.status;
+}
+
+typedef struct band_work {
+    const ht_polygons *polygons;
+    const ht_options *options;
+    const edge *edges;
+    int64_t n_edges;
+    struct band *bands;
+    int n_bands;
+    ht_display_file *out;
+    char *scratch;
+    size_t per_thread;
+    int next;
+    pthread_mutex_t lock;
+} band_work;
+
+typedef struct band_worker {
+    band_work *w;
+    char *scratch;
+} band_worker;
+
+static void *band_thread(void *arg)
+{
+    band_worker *me = arg;
+    band_work *w = me->w;
+    for (;;) {
+        pthread_mutex_lock(&w->lock);
+        const int i = w->next++;
+        pthread_mutex_unlock(&w->lock);
+        if (i >= w->n_bands) return NULL;
+        struct band *b = &w->bands[i];
+        ht_display_file region;
+        memset(&region, 0, sizeof region);
+        region.entries = w->out->entries + b->offset;
+        region.entries_capacity = b->capacity;
+        memset(&b->stats, 0, sizeof b->stats);
+        run_band(w->polygons, w->options, w->edges, w->n_edges, me->scratch,
+                 b->row_first, b->row_end, &region, &b->stats, &b->status);
+        b->n_entries = region.n_entries;
+    }
+}
+
+int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *scratch,
+                 ht_display_file *out, ht_stats *stats)
+{
+    const int64_t n = polygons->n_polygons;
+    const int64_t nv = n > 0 ? polygons->offsets[n] : 0;
+    int32_t root;
+    const int levels = levels_for(options->width, &root);
+    stats->levels = levels;
+    const int32_t threads = band_threads(options);
+
+    /* The edges, sorted by top y; horizontal ones never cross a row's centre. */
+    edge *edges = (edge *)scratch;
+    int64_t n_edges = 0;
+    const double *xy = polygons->xy;
+    for (int64_t k = 0; k < n; k++) {
+        const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
+        for (int64_t i = b; i < e; i++) {
+            const int64_t j = i + 1 < e ? i + 1 : b;
+            const double ax = xy[2 * i], ay = xy[2 * i + 1], bx = xy[2 * j], by = xy[2 * j + 1];
+            if (ay == by) continue;
+            edge *g = &edges[n_edges++];
+            const int down = by > ay;
+            g->y_top = down ? ay : by;
+            g->y_bottom = down ? by : ay;
+            g->x_top = down ? ax : bx;
+            g->dx_dy = (bx - ax) / (by - ay);
+            g->k = (int32_t)k;
+            g->dir = down ? 1 : -1;
+        }
+    }
+    qsort(edges, (size_t)n_edges, sizeof(edge), by_top);
+    char *rest = (char *)scratch + (((size_t)nv * sizeof(edge) + 15) & ~(size_t)15);
+    const size_t per = band_scratch(n, nv, levels);
+
+    if (threads == 1) {
+        int status;
+        run_band(polygons, options, edges, n_edges, rest, 0, options->height, out, stats, &status);
+        return status;
+    }
+
+    /* Bands of rows on threads, each row's records as the single thread's */
+    band_work w;
+    memset(&w, 0, sizeof w);
+    w.polygons = polygons;
+    w.options = options;
+    w.edges = edges;
+    w.n_edges = n_edges;
+    w.bands = (struct band *)rest;
+    w.scratch = rest + (size_t)(4 * threads) * sizeof(struct band);
+    w.per_thread = per;
+    w.out = out;
+    const int32_t height = options->height;
+    int n_bands = 4 * threads < height ? 4 * threads : height;
+    int64_t offset = 0;
+    for (int i = 0; i < n_bands; i++) {
+        struct band *b = &w.bands[i];
+        b->row_first = (int32_t)((int64_t)height * i / n_bands);
+        b->row_end = (int32_t)((int64_t)height * (i + 1) / n_bands);
+        b->offset = offset;
+        b->capacity = (int64_t)(b->row_end - b->row_first) * options->width;
+        offset += b->capacity;
+    }
+    if (offset > out->entries_capacity) return HT_ERR_CAPACITY;
+    w.n_bands = n_bands;
+    if (pthread_mutex_init(&w.lock, NULL) != 0) return HT_ERR_ARGUMENT;
+    pthread_t ids[64];
+    band_worker workers[64];
+    int started = 0;
+    for (int i = 0; i < threads; i++) {
+        workers[i].w = &w;
+        workers[i].scratch = w.scratch + (size_t)i * per;
+        if (i > 0 && pthread_create(&ids[i], NULL, band_thread, &workers[i]) == 0) started++;
+        else if (i > 0) break;
+    }
+    band_thread(&workers[0]);
+    for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
+    pthread_mutex_destroy(&w.lock);
+
+    int64_t written = 0;
+    for (int i = 0; i < n_bands; i++) {
+        struct band *b = &w.bands[i];
+        if (b->status != HT_OK) return b->status;
+        memmove(out->entries + written, out->entries + b->offset,
+                (size_t)b->n_entries * sizeof(ht_entry));
+        written += b->n_entries;
+        for (int l = 0; l < 32; l++) {
+            stats->squares_per_level[l] += b->stats.squares_per_level[l];
+            stats->polygons_per_level[l] += b->stats.polygons_per_level[l];
+        }
+        stats->classification_tests += b->stats.classification_tests;
+        stats->edge_tests += b->stats.edge_tests;
+        stats->depth_tests += b->stats.depth_tests;
+        stats->polygons_shelved += b->stats.polygons_shelved;
+        stats->saved_by_three_part_list += b->stats.saved_by_three_part_list;
+    }
+    out->n_entries = written;
+    return HT_OK;
 }

@@ -1,5 +1,6 @@
 /* subdivide.c - Warnock's area subdivision: squares in, display file out. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "halftone.h"
@@ -51,6 +52,10 @@ typedef struct subdivision {
     ht_display_file *out;
     ht_stats *stats;
     int status;
+    /* Parallel tiles: squares at this level are not visited but saved as
+     * jobs, with a copy of the lists they inherit (-1: visit everything). */
+    int frontier_level;
+    struct tiles *tiles;
 } subdivision;
 
 static int root_levels(int32_t width, int32_t height, int32_t *root_size)
@@ -72,6 +77,7 @@ void ht_default_options(ht_options *options)
     options->shelve_hidden = 1;
     options->one_edge_tags = 1;
     options->three_part_list = 1;
+    options->threads = 1;
 }
 
 static int options_valid(const ht_options *o)
@@ -88,21 +94,9 @@ static size_t surround_capacity(int64_t n, int32_t levels)
     return (size_t)n * (size_t)(levels + 1) + 1;
 }
 
-/* Scratch layout, largest alignment first: tag and crossing edges (8 bytes),
- * the item list (4), the surrounder stack and tag levels (4), tag sides (1). */
-size_t ht_subdivide_scratch_size(const ht_polygons *polygons, const ht_options *options)
-{
-    if (!polygons || !options_valid(options)) return 0;
-    const int64_t n_polygons = polygons->n_polygons;
-    if (n_polygons < 0 || n_polygons > INT32_MAX || polygons->n_vertices < 0) return 0;
-    if (options->method == HT_METHOD_SCANLINE)
-        return ht__scanline_scratch_size(n_polygons, polygons->n_vertices, options);
-    int32_t root;
-    const int32_t levels = root_levels(options->width, options->height, &root);
-    const size_t n = (size_t)n_polygons;
-    return n * (2 * sizeof(int64_t) + sizeof(item) + sizeof(int32_t) + sizeof(int8_t))
-         + surround_capacity(n_polygons, levels) * sizeof(int32_t);
-}
+/* Scratch of one context, largest alignment first: crossing and tag edges
+ * (8 bytes), the item list (4), tag levels and the surrounder stack (4), tag
+ * sides (1); see lay_out(). */
 
 /* Nearest floats at or beyond a double, so a float box still holds the polygon. */
 static float float_below(double v)
@@ -522,10 +516,17 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
     return 1;
 }
 
+static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
+                     int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved);
+
 static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
                   int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved)
 {
     if (s->status != HT_OK) return;
+    if (level == s->frontier_level) {
+        save_job(s, level, x0, y0, size, s_lo, s_hi, p_lo, p_hi, shelved);
+        return;
+    }
     ht_stats *stats = s->stats;
     stats->squares_per_level[level]++;
     stats->polygons_per_level[level] += (s_hi - s_lo) + (p_hi - p_lo);
@@ -706,6 +707,274 @@ int ht__check_polygons(const ht_polygons *polygons)
     return HT_OK;
 }
 
+/* --- Parallel tiles -----------------------------------------------------
+ *
+ * The squares of one level are independent once their inherited lists are
+ * known.  With threads, the subdivision first runs down to a frontier level,
+ * saving each frontier square as a job with a copy of what it inherits (its
+ * part 1 and part 2, their tags, the shelved count); threads then run the
+ * jobs, each writing its records to a region of its own, and the records
+ * are put back in prefix order.  Every job computes exactly what the single
+ * thread would, so the display file is the same record for record. */
+
+typedef struct job {
+    int32_t x0, y0, size, level;
+    int64_t n_items, n_surround, shelved;
+    item *items;
+    int32_t *tag_level;
+    int64_t *tag_edge;
+    int8_t *tag_inside;
+    int32_t *surround;
+    int64_t entries_before, segments_before;   /* frontier-phase records before it */
+    int64_t offset, capacity;                  /* its region of the output arrays */
+    int64_t n_entries, n_segments;
+    ht_stats stats;
+    int status;
+} job;
+
+typedef struct tiles {
+    job *jobs;
+    int64_t n_jobs, max_jobs, n;
+    item *item_pool;
+    int32_t *level_pool, *surround_pool;
+    int64_t *edge_pool;
+    int8_t *inside_pool;
+    int64_t reserve;                           /* records kept for the frontier phase */
+    const subdivision *proto;
+    char *thread_scratch;
+    size_t per_thread;
+    ht_display_file *final_out;
+    int64_t next_job;
+    pthread_mutex_t lock;
+} tiles;
+
+static int frontier_for(int32_t threads, int32_t levels)
+{
+    if (threads <= 1) return -1;
+    int t = 1;
+    while ((1 << (2 * t)) < 4 * threads) t++;  /* about four jobs a thread */
+    return t <= levels - 3 ? t : -1;           /* too small an image: one thread */
+}
+
+static size_t per_thread_scratch(int64_t n, int32_t levels)
+{
+    const size_t m = (size_t)n;
+    size_t bytes = m * (2 * sizeof(int64_t) + sizeof(item) + sizeof(int32_t) + sizeof(int8_t))
+                 + surround_capacity(n, levels) * sizeof(int32_t);
+    return (bytes + 15) & ~(size_t)15;
+}
+
+static int64_t frontier_reserve(int frontier)
+{
+    /* at most one record per square above the frontier; a split square two */
+    int64_t squares = 0;
+    for (int l = 0; l < frontier; l++) squares += (int64_t)1 << (2 * l);
+    return 2 * squares;
+}
+
+static size_t tiles_scratch(int64_t n, int frontier)
+{
+    const size_t jobs = (size_t)1 << (2 * frontier), m = (size_t)n;
+    return jobs * sizeof(job)
+         + jobs * m * (sizeof(item) + sizeof(int64_t) + 2 * sizeof(int32_t) + sizeof(int8_t))
+         + (size_t)frontier_reserve(frontier) * (sizeof(ht_entry) + sizeof(ht_segment)) + 64;
+}
+
+static int32_t effective_threads(const ht_options *o)
+{
+    return o->threads < 1 ? 1 : (o->threads > 64 ? 64 : o->threads);
+}
+
+size_t ht_subdivide_scratch_size(const ht_polygons *polygons, const ht_options *options)
+{
+    if (!polygons || !options_valid(options)) return 0;
+    const int64_t n = polygons->n_polygons;
+    if (n < 0 || n > INT32_MAX || polygons->n_vertices < 0) return 0;
+    if (options->method == HT_METHOD_SCANLINE)
+        return ht__scanline_scratch_size(n, polygons->n_vertices, options);
+    int32_t root;
+    const int32_t levels = root_levels(options->width, options->height, &root);
+    const int32_t threads = effective_threads(options);
+    const int frontier = frontier_for(threads, levels);
+    if (frontier < 0) return per_thread_scratch(n, levels);
+    return (size_t)(threads + 1) * per_thread_scratch(n, levels) + tiles_scratch(n, frontier);
+}
+
+int64_t ht_display_file_capacity(const ht_options *options)
+{
+    if (!options_valid(options)) return 0;
+    const int64_t pixels = (int64_t)options->width * options->height;
+    if (options->method == HT_METHOD_SCANLINE) return pixels;
+    int32_t root;
+    const int frontier = frontier_for(effective_threads(options),
+                                      root_levels(options->width, options->height, &root));
+    return frontier < 0 ? pixels : pixels + frontier_reserve(frontier);
+}
+
+/* Point a context's private arrays into its scratch block. */
+static void lay_out(subdivision *s, char *scratch, int32_t levels)
+{
+    const int64_t n = s->n;
+    s->crossing = (int64_t *)scratch;
+    s->tag_edge = s->crossing + n;
+    s->list = (item *)(s->tag_edge + n);
+    s->tag_level = (int32_t *)(s->list + n);
+    s->surround = s->tag_level + n;
+    s->surround_capacity = (int64_t)surround_capacity(n, levels);
+    s->tag_inside = (int8_t *)(s->surround + s->surround_capacity);
+}
+
+static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
+                     int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved)
+{
+    tiles *t = s->tiles;
+    if (t->n_jobs >= t->max_jobs) {
+        s->status = HT_ERR_SCRATCH;
+        return;
+    }
+    job *j = &t->jobs[t->n_jobs];
+    const int64_t slot = t->n_jobs++ * t->n;
+    j->x0 = x0;
+    j->y0 = y0;
+    j->size = size;
+    j->level = level;
+    j->n_items = p_hi - p_lo;
+    j->n_surround = s_hi - s_lo;
+    j->shelved = shelved;
+    j->items = t->item_pool + slot;
+    j->tag_level = t->level_pool + slot;
+    j->tag_edge = t->edge_pool + slot;
+    j->tag_inside = t->inside_pool + slot;
+    j->surround = t->surround_pool + slot;
+    memcpy(j->items, s->list + p_lo, (size_t)j->n_items * sizeof(item));
+    memcpy(j->surround, s->surround + s_lo, (size_t)j->n_surround * sizeof(int32_t));
+    for (int64_t i = 0; i < j->n_items; i++) {
+        const int32_t k = j->items[i].k;
+        j->tag_level[i] = s->tag_level[k];
+        j->tag_edge[i] = s->tag_edge[k];
+        j->tag_inside[i] = s->tag_inside[k];
+    }
+    j->entries_before = s->out->n_entries;
+    j->segments_before = s->out->n_segments;
+    const int64_t w = x0 + size <= s->width ? size : s->width - x0;
+    const int64_t h = y0 + size <= s->height ? size : s->height - y0;
+    j->capacity = w * h;
+}
+
+static void run_job(tiles *t, job *j, char *scratch)
+{
+    subdivision s = *t->proto;
+    int32_t root;
+    lay_out(&s, scratch, root_levels(s.width, s.height, &root));
+    for (int64_t i = 0; i < j->n_items; i++) {
+        const int32_t k = j->items[i].k;
+        s.list[i] = j->items[i];
+        s.tag_level[k] = j->tag_level[i];
+        s.tag_edge[k] = j->tag_edge[i];
+        s.tag_inside[k] = j->tag_inside[i];
+    }
+    memcpy(s.surround, j->surround, (size_t)j->n_surround * sizeof(int32_t));
+    ht_display_file region;
+    region.entries = t->final_out->entries + j->offset;
+    region.entries_capacity = j->capacity;
+    region.n_entries = 0;
+    region.segments = t->final_out->segments ? t->final_out->segments + j->offset : NULL;
+    region.segments_capacity = t->final_out->segments ? j->capacity : 0;
+    region.n_segments = 0;
+    memset(&j->stats, 0, sizeof j->stats);
+    s.out = &region;
+    s.stats = &j->stats;
+    s.status = HT_OK;
+    s.frontier_level = -1;
+    s.tiles = NULL;
+    visit(&s, j->level, j->x0, j->y0, j->size, 0, j->n_surround, 0, j->n_items, j->shelved);
+    j->n_entries = region.n_entries;
+    j->n_segments = region.n_segments;
+    j->status = s.status;
+}
+
+typedef struct worker {
+    tiles *t;
+    char *scratch;
+} worker;
+
+static void *work(void *arg)
+{
+    worker *w = arg;
+    tiles *t = w->t;
+    for (;;) {
+        pthread_mutex_lock(&t->lock);
+        const int64_t i = t->next_job++;
+        pthread_mutex_unlock(&t->lock);
+        if (i >= t->n_jobs) return NULL;
+        run_job(t, &t->jobs[i], w->scratch);
+    }
+}
+
+static void add_stats(ht_stats *into, const ht_stats *from)
+{
+    for (int l = 0; l < 32; l++) {
+        into->squares_per_level[l] += from->squares_per_level[l];
+        into->polygons_per_level[l] += from->polygons_per_level[l];
+    }
+    into->classification_tests += from->classification_tests;
+    into->edge_tests += from->edge_tests;
+    into->depth_tests += from->depth_tests;
+    into->polygons_shelved += from->polygons_shelved;
+    into->saved_by_three_part_list += from->saved_by_three_part_list;
+    into->saved_by_shelving += from->saved_by_shelving;
+    into->saved_by_one_edge_tags += from->saved_by_one_edge_tags;
+    into->one_line_squares += from->one_line_squares;
+}
+
+/* Run the saved jobs on threads and put every record back in prefix order. */
+static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_out,
+                     ht_display_file *out, ht_stats *stats)
+{
+    int64_t offset = t->reserve;
+    for (int64_t i = 0; i < t->n_jobs; i++) {
+        t->jobs[i].offset = offset;
+        offset += t->jobs[i].capacity;
+    }
+    if (offset > out->entries_capacity || (out->segments && offset > out->segments_capacity))
+        return HT_ERR_CAPACITY;
+    t->next_job = 0;
+    if (pthread_mutex_init(&t->lock, NULL) != 0) return HT_ERR_ARGUMENT;
+    pthread_t ids[64];
+    worker workers[64];
+    int started = 0;
+    for (int i = 0; i < threads; i++) {
+        workers[i].t = t;
+        workers[i].scratch = t->thread_scratch + (size_t)i * t->per_thread;
+        if (i > 0 && pthread_create(&ids[i], NULL, work, &workers[i]) == 0) started++;
+        else if (i > 0) break;  /* fewer threads than asked: the rest still run */
+    }
+    work(&workers[0]);
+    for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
+    pthread_mutex_destroy(&t->lock);
+
+    int64_t we = 0, wg = 0, te = 0, tg = 0;
+    for (int64_t i = 0; i < t->n_jobs; i++) {
+        job *j = &t->jobs[i];
+        if (j->status != HT_OK) return j->status;
+        for (; te < j->entries_before; te++) out->entries[we++] = frontier_out->entries[te];
+        for (; tg < j->segments_before; tg++) out->segments[wg++] = frontier_out->segments[tg];
+        memmove(out->entries + we, out->entries + j->offset, (size_t)j->n_entries * sizeof(ht_entry));
+        we += j->n_entries;
+        if (j->n_segments) {
+            memmove(out->segments + wg, out->segments + j->offset,
+                    (size_t)j->n_segments * sizeof(ht_segment));
+            wg += j->n_segments;
+        }
+        add_stats(stats, &j->stats);
+    }
+    for (; te < frontier_out->n_entries; te++) out->entries[we++] = frontier_out->entries[te];
+    for (; tg < frontier_out->n_segments; tg++) out->segments[wg++] = frontier_out->segments[tg];
+    out->n_entries = we;
+    out->n_segments = wg;
+    return HT_OK;
+}
+
 int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
                  void *scratch, size_t scratch_size,
                  ht_display_file *out, ht_stats *stats)
@@ -730,33 +999,31 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
         return ht__scanline(polygons, options, scratch, out, stats);
 
     int32_t root;
-    stats->levels = root_levels(options->width, options->height, &root);
+    const int32_t levels = root_levels(options->width, options->height, &root);
+    stats->levels = levels;
+    const int32_t threads = effective_threads(options);
+    const int frontier = frontier_for(threads, levels);
 
     subdivision s;
+    memset(&s, 0, sizeof s);
     s.xy = polygons->xy;
     s.offsets = polygons->offsets;
     s.planes = polygons->planes;
     s.n = n;
-    s.crossing = (int64_t *)scratch;
-    s.tag_edge = s.crossing + n;
-    s.list = (item *)(s.tag_edge + n);
-    s.tag_level = (int32_t *)(s.list + n);
-    s.surround = s.tag_level + n;
-    s.surround_capacity = (int64_t)surround_capacity(n, stats->levels);
-    s.tag_inside = (int8_t *)(s.surround + s.surround_capacity);
+    lay_out(&s, (char *)scratch, levels);
     s.width = options->width;
     s.height = options->height;
     s.method = options->method;
     s.shelve_hidden = options->shelve_hidden != 0;
-    s.one_edge_tags = options->one_edge_tags != 0;
     s.three_part_list = options->three_part_list != 0;
     /* A tag is only known true on the path where it was set if every
      * polygon's classification at each level is inherited: not without
      * the three-part list. */
-    s.one_edge_tags = s.one_edge_tags && s.three_part_list;
+    s.one_edge_tags = options->one_edge_tags != 0 && s.three_part_list;
     s.out = out;
     s.stats = stats;
     s.status = HT_OK;
+    s.frontier_level = -1;
 
     for (int64_t k = 0; k < n; k++) {
         double bb[4];
@@ -768,9 +1035,55 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
         s.list[k].k = (int32_t)k;
         s.tag_level[k] = NO_TAG;
     }
-    /* The root's "parent" has every polygon in part 2 and none in part 1. */
+    if (frontier < 0) {
+        /* The root's "parent" has every polygon in part 2 and none in part 1. */
+        visit(&s, 0, 0, 0, root, 0, 0, 0, n, 0);
+        return s.status;
+    }
+
+    /* Down to the frontier on this thread, the rest on `threads` threads */
+    const size_t per = per_thread_scratch(n, levels);
+    char *base = (char *)scratch + per;
+    tiles t;
+    memset(&t, 0, sizeof t);
+    t.max_jobs = (int64_t)1 << (2 * frontier);
+    t.n = n;
+    t.reserve = frontier_reserve(frontier);
+    t.thread_scratch = base;
+    t.per_thread = per;
+    char *p = base + (size_t)threads * per;
+    t.jobs = (job *)p;
+    p += (size_t)t.max_jobs * sizeof(job);
+    const size_t slots = (size_t)t.max_jobs * (size_t)n;
+    t.edge_pool = (int64_t *)p;
+    p += slots * sizeof(int64_t);
+    t.item_pool = (item *)p;
+    p += slots * sizeof(item);
+    t.level_pool = (int32_t *)p;
+    p += slots * sizeof(int32_t);
+    t.surround_pool = (int32_t *)p;
+    p += slots * sizeof(int32_t);
+    t.inside_pool = (int8_t *)p;
+    p += slots * sizeof(int8_t);
+    p = (char *)(((uintptr_t)p + 15) & ~(uintptr_t)15);
+    ht_display_file frontier_out;
+    frontier_out.entries = (ht_entry *)p;
+    frontier_out.entries_capacity = t.reserve;
+    frontier_out.n_entries = 0;
+    p += (size_t)t.reserve * sizeof(ht_entry);
+    frontier_out.segments = (ht_segment *)(((uintptr_t)p + 7) & ~(uintptr_t)7);
+    frontier_out.segments_capacity = out->segments ? t.reserve : 0;
+    frontier_out.n_segments = 0;
+
+    s.out = &frontier_out;
+    s.frontier_level = frontier;
+    s.tiles = &t;
+    t.proto = &s;
+    t.final_out = out;
     visit(&s, 0, 0, 0, root, 0, 0, 0, n, 0);
-    return s.status;
+    if (s.status != HT_OK) return s.status;
+    s.frontier_level = -1;  /* the jobs' copies of s visit everything */
+    return run_tiles(&t, threads, &frontier_out, out, stats);
 }
 
 const char *ht_strerror(int status)

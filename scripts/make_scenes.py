@@ -67,6 +67,49 @@ def write(name, scene):
     (OUT / name).write_text(json.dumps(scene, indent=1) + "\n")
 
 
+# --- Mesh files for scenes/meshes.json: one of each format halftone reads ------
+
+def icosahedron_obj():
+    """An icosahedron of radius 1 as OBJ text (12 vertices, 20 triangles)."""
+    t = (1 + math.sqrt(5)) / 2
+    v = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+                  [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]], float)
+    v /= np.linalg.norm(v[0])
+    f = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+         (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5),
+         (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    lines = ["# icosahedron, radius 1"] + [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in f]
+    return "\n".join(lines) + "\n"
+
+
+def torus_stl(major=1.0, minor=0.35, n=24, m=10):
+    """A torus about the y axis as binary STL (2 n m triangles)."""
+    def point(i, j):
+        u, w = 2 * math.pi * i / n, 2 * math.pi * j / m
+        r = major + minor * math.cos(w)
+        return [round(r * math.cos(u), 6), round(minor * math.sin(w), 6), round(r * math.sin(u), 6)]
+    tris = []
+    for i in range(n):
+        for j in range(m):
+            a, b, c, d = point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1)
+            tris += [(a, b, c), (a, c, d)]
+    records = np.zeros(len(tris), dtype=[("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    records["v"] = np.array(tris)
+    return b"halftone example torus".ljust(80, b" ") + np.uint32(len(tris)).tobytes() + records.tobytes()
+
+
+def pyramid_ply():
+    """A square pyramid as ASCII PLY: a quad base and four triangles."""
+    verts = [(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, 1), (0, 1.4, 0)]
+    faces = [(0, 1, 2, 3), (0, 4, 1), (1, 4, 2), (2, 4, 3), (3, 4, 0)]
+    head = ["ply", "format ascii 1.0", f"element vertex {len(verts)}", "property float x", "property float y",
+            "property float z", f"element face {len(faces)}", "property list uchar int vertex_indices",
+            "end_header"]
+    body = [" ".join(map(str, v)) for v in verts] + [" ".join(map(str, (len(f),) + f)) for f in faces]
+    return "\n".join(head + body) + "\n"
+
+
 def main():
     OUT.mkdir(exist_ok=True)
 
@@ -117,6 +160,30 @@ def main():
         "width": 480, "height": 320, "background": 0.6,
         "camera": {"eye": [0.3, 0.2, 1.5], "target": [0, -0.6, -4], "fov": 70, "near": 0.05},
         "polygons": floor,
+    })
+
+    # Mesh objects of each format beside the scene's own polygons, and the
+    # paper's two other polygon forms (start + increments, x y + plane).
+    (OUT / "meshes").mkdir(exist_ok=True)
+    (OUT / "meshes" / "icosahedron.obj").write_text(icosahedron_obj())
+    (OUT / "meshes" / "torus.stl").write_bytes(torus_stl())
+    (OUT / "meshes" / "pyramid.ply").write_text(pyramid_ply())
+    write("meshes.json", {
+        "width": 480, "height": 320, "background": [0.15, 0.16, 0.2],
+        "camera": {"eye": [0.5, 3.2, 7.5], "target": [0, 0.2, 0], "fov": 42},
+        "lights": [{"position": [4, 7, 6]}, {"direction": [-0.5, -1, -0.3], "intensity": 0.4}],
+        "polygons": [
+            {"vertices": [[-5, -1, -4], [5, -1, -4], [5, -1, 4], [-5, -1, 4]], "color": 0.55},
+            {"start": [-4.5, -1, -3.6], "increments": [[9, 0, 0], [0, 3.2, 0], [-9, 0, 0]], "color": 0.75},
+            {"xy": [[-4.3, -1], [-3.1, -1], [-3.7, 0.5]], "plane": [0, 0.3, 1, 2.2], "color": [0.9, 0.8, 0.3]},
+        ],
+        "objects": [
+            {"mesh": "meshes/icosahedron.obj", "translate": [-1.9, 0, 0.6], "color": [0.85, 0.3, 0.25]},
+            {"mesh": "meshes/torus.stl", "rotate": [60, 0, 20], "translate": [0.4, 0.1, 0], "color": [0.3, 0.6, 0.9],
+             "material": {"K": 0.7, "M": 0.25}},
+            {"mesh": "meshes/pyramid.ply", "scale": 0.9, "rotate": [0, 30, 0], "translate": [2.4, -1, 0.8],
+             "color": [0.4, 0.8, 0.4]},
+        ],
     })
 
 

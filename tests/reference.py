@@ -20,7 +20,7 @@ Method
    Both directions have a unit ``zv`` component, so the ray parameter ``t`` *is*
    the depth ``zv`` of the point reached.
 3. Polygons are taken one at a time (vectorised over all pixels): the ray meets
-   the polygon's plane at ``t = (n.c - n.O) / (n.D)`` (``c`` the centroid; the
+   the polygon's plane at ``t = (n.c - n.O) / (n.D)`` (``c`` its vertex nearest the eye; the
    normal ``n`` by Newell's method, or, where a self-crossing outline makes the
    net area cancel, the largest cross product of vertex offsets).  Polygons
    without a plane (collinear vertices: zero normal) and rays parallel to the
@@ -299,7 +299,10 @@ def reference_ids(scene: dict):
         normals.append(n)
         if n is None:
             continue
-        c = v.mean(axis=0)
+        # The plane through the vertex nearest the eye, not the centroid: for a
+        # polygon reaching from the eye to far away the centroid is far off,
+        # and n.c would lose the digits that decide depths near the eye.
+        c = v[int(np.argmin(np.einsum("ij,ij->i", v, v)))]
         nc = float(n @ c)
         with np.errstate(divide="ignore", invalid="ignore"):
             if cam.perspective:

@@ -29,7 +29,8 @@ ffibuilder.set_source(
     sources=[f"csrc/{name}" for name in SOURCES],
     include_dirs=["csrc"],
     # No contraction of a*b+c into FMA: the same bits on every machine.
-    extra_compile_args=["-O3", "-std=c99", "-ffp-contract=off"],
+    extra_compile_args=["-O3", "-std=c99", "-ffp-contract=off", "-pthread"],
+    extra_link_args=["-pthread"],
 )
 
 if __name__ == "__main__":

@@ -178,10 +178,12 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
     pts, offsets, keep = _rebuild(pts, offsets, counts, new_counts, clipped)
     source_index = np.flatnonzero(keep)
 
-    normals, h, degenerate, centroid = _planes(pts, offsets)
+    normals, h, degenerate, near_point = _planes(pts, offsets)
     if view.perspective:
-        # The eye in the polygon's plane: its distance to the plane against its distance to the polygon.
-        edge_on = np.abs(h) <= EDGE_ON_SINE * np.sqrt(_dot_rows(centroid, centroid))
+        # The eye in the polygon's plane: its distance to the plane against its
+        # distance to the polygon's nearest part (not its centroid: a polygon
+        # reaching far away is still seen face-on near the eye).
+        edge_on = np.abs(h) <= EDGE_ON_SINE * np.sqrt(_dot_rows(near_point, near_point))
     else:
         edge_on = np.abs(normals[:, 2]) <= EDGE_ON_SINE
     flat = degenerate | edge_on
@@ -304,14 +306,29 @@ def _clip_near(poly: np.ndarray, near: float) -> np.ndarray:
     for cur in poly:
         cur_in = cur[2] >= near
         if cur_in != prev_in:
-            t = (near - prev[2]) / (cur[2] - prev[2])
-            point = prev + t * (cur - prev)
-            point[2] = near  # exactly on the plane, whatever the rounding
-            out.append(point)
+            out.append(_near_crossing(prev, cur, near))
         if cur_in:
             out.append(cur)
         prev, prev_in = cur, cur_in
     return np.array(out).reshape(-1, 3)
+
+
+def _near_crossing(a: np.ndarray, b: np.ndarray, near: float) -> np.ndarray:
+    """Where the segment a-b crosses zv = near.
+
+    Interpolated from the endpoint nearer the plane, whichever way the edge
+    runs: from the far end, ``far + t * (near_end - far)`` with t close to 1
+    cancels away the digits of a point a million units off; and an edge that
+    two polygons share, run in opposite directions, is cut at the same point
+    for both, so no crack opens between them at the near plane.
+    """
+    da, db = abs(a[2] - near), abs(b[2] - near)
+    if db < da or (db == da and tuple(b) < tuple(a)):
+        a, b = b, a
+    t = (near - a[2]) / (b[2] - a[2])
+    point = a + t * (b - a)
+    point[2] = near  # exactly on the plane, whatever the rounding
+    return point
 
 
 def _rebuild(pts, offsets, counts, new_counts, clipped):
@@ -372,8 +389,19 @@ def _planes(pts, offsets):
         unit = normal / length[:, None]
     unit[degenerate] = (0.0, 0.0, 1.0)
     centroid = np.add.reduceat(pts, starts, axis=0) / np.diff(offsets)[:, None]
-    h = _dot_rows(unit, centroid)
-    return unit, h, degenerate, centroid
+    # The plane's offset from the vertex nearest the eye: its rounding grows
+    # with the point's distance, and a polygon reaching from the eye to far
+    # away (a floor) has its centroid far off, where h would lose the digits
+    # that matter near the eye.
+    counts = np.diff(offsets)
+    d2 = _dot_rows(pts, pts)
+    d2_min = np.minimum.reduceat(d2, starts)
+    at = np.where(d2 == np.repeat(d2_min, counts), np.arange(len(pts)), len(pts))
+    nearest = pts[np.minimum.reduceat(at, starts)]
+    h = _dot_rows(unit, nearest)
+    # For the edge-on test: the nearer of the centroid and that vertex.
+    near_point = np.where((_dot_rows(centroid, centroid) < d2_min)[:, None], centroid, nearest)
+    return unit, h, degenerate, near_point
 
 
 def _depth_planes(normals, h, view: View) -> np.ndarray:

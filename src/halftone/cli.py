@@ -12,7 +12,7 @@ import sys
 import click
 
 from halftone import __version__
-from halftone.render import RenderOptions
+from halftone.render import DEFAULT_METHOD, RenderOptions
 
 EXIT_BAD_INPUT = 2
 
@@ -69,8 +69,16 @@ def main():
 @click.option("--scheduler", metavar="ADDRESS",
               help="Render on Dask distributed workers: tcp://HOST:PORT, or 'local' for a local cluster "
                    "of --jobs workers (needs halftone[dask]).")
+@click.option("--method", type=click.Choice(["quad", "edge", "scanline"]), default=DEFAULT_METHOD,
+              show_default=True,
+              help="The paper's decision procedure: squares until empty or covered (quad), "
+                   "also stopping at one edge or intersection line (edge), or scan lines "
+                   "subdivided in halves (scanline).")
+@click.option("--threads", type=click.IntRange(1, 64), default=1, show_default=True,
+              help="Threads for one render's subdivision (tiles, or rows for scanline); "
+                   "the picture is the same for any number.")
 def render_command(scenes, output, ids_path, width, height, stats_path, manifest, jobs, keep_going,
-                   mode, falloff, highlight, bit_depth, scheduler):
+                   mode, falloff, highlight, bit_depth, scheduler, method, threads):
     """Render SCENES (JSON scene files, '-' for standard input) to PNG.
 
     One scene and -o FILE.png (or -o -) renders it there; with -o DIR/ every
@@ -100,7 +108,8 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
     if not scene_list:
         raise BadInput("no scenes to render: give scene files or --manifest")
     options = RenderOptions(width=width, height=height, mode=mode, falloff=falloff, highlight=highlight,
-                            bit_depth=int(bit_depth) if bit_depth else None)
+                            bit_depth=int(bit_depth) if bit_depth else None, method=method,
+                            threads=threads)
     single = output == "-" or (len(scene_list) == 1 and not batch.is_folder(output) and not scheduler)
     if single:
         if len(scene_list) > 1:

@@ -94,8 +94,12 @@ class SubdivisionStats:
 
 
 def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "quad",
-              devices: Devices = Devices()):
-    """Run the subdivision; return (entries int32 (n, 5), segments SEGMENT_DTYPE (m,), stats)."""
+              devices: Devices = Devices(), threads: int = 1):
+    """Run the subdivision; return (entries int32 (n, 5), segments SEGMENT_DTYPE (m,), stats).
+
+    ``threads`` > 1 runs tiles (rows for "scanline") in parallel, with the GIL
+    released; the display file is the same record for record.
+    """
     c = _CPolygons(polygons)
     options = ffi.new("ht_options *")
     lib.ht_default_options(options)
@@ -108,14 +112,16 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     options.shelve_hidden = int(devices.shelve_hidden)
     options.one_edge_tags = int(devices.one_edge_tags)
     options.three_part_list = int(devices.three_part_list)
+    options.threads = max(1, min(int(threads), 64))
     size = lib.ht_subdivide_scratch_size(c.struct, options)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
     scratch = np.empty(size, dtype=np.uint8)
     # Every record covers at least one pixel of the image and no two overlap,
-    # so width*height records always suffice; untouched pages cost nothing.
-    entries = np.empty((width * height, 5), dtype=np.int32)
-    segments = np.empty(width * height if method == "edge" else 0, dtype=SEGMENT_DTYPE)
+    # so about width*height records suffice; untouched pages cost nothing.
+    capacity = lib.ht_display_file_capacity(options)
+    entries = np.empty((capacity, 5), dtype=np.int32)
+    segments = np.empty(capacity if method == "edge" else 0, dtype=SEGMENT_DTYPE)
     out = ffi.new("ht_display_file *")
     out.entries = ffi.from_buffer("ht_entry[]", entries)
     out.entries_capacity = entries.shape[0]

@@ -208,17 +208,6 @@ def polygon_materials(check, polygons: list, colors: np.ndarray, resolver: Mater
     return index
 
 
-def table_from_km(resolver: MaterialResolver, km: np.ndarray) -> np.ndarray:
-    """Material indices for polygons given only K and M per row (float (n, 2)),
-    each over the scene-wide material."""
-    if len(km) == 0:
-        return np.zeros(0, dtype=np.int32)
-    pairs, inverse = np.unique(km, axis=0, return_inverse=True)
-    ids = np.array([resolver.add(replace(resolver.scene_material, K=float(k), M=float(m)))
-                    for k, m in pairs], dtype=np.int32)
-    return ids[inverse.reshape(-1)]
-
-
 def _kind(value) -> str:
     from halftone.scene import _kind as kind  # scene.py imports this module
 

@@ -24,10 +24,13 @@ from typing import Optional
 
 import numpy as np
 
+from halftone.tessellate import PRIMITIVE_KEYS, primitive_polygons
+
 #: Keys a polygon may have besides the core's ``vertices`` and ``color``.
 PAPER_FORM_KEYS = {"start", "increments", "xy", "plane"}
 
 _OBJECT_KEYS = {"mesh", "format", "translate", "rotate", "scale", "matrix", "color", "material"}
+_OBJECT_KEYS |= PRIMITIVE_KEYS  # curved surfaces, tessellated (tessellate.py)
 _MATERIAL_KEYS = {"K", "M"}
 
 #: Mesh file formats by extension; ``format`` in an object overrides.
@@ -235,35 +238,57 @@ def _read_mesh(check, obj: dict, path: str, base_dir: Optional[str]) -> np.ndarr
         check.fail(f"{path}.mesh", f"{name}: {e}")
 
 
-def parse_objects(check, value, base_dir: Optional[str], material) -> tuple:
+def parse_objects(check, value, base_dir: Optional[str], material, resolver=None) -> tuple:
     """The polygons of a scene's ``objects`` list, in order.
 
-    Returns ``(vertices (n, 3), offsets (k + 1,), colors (k, 3), materials (k, 2))``
-    for the k triangles of all objects; ``material`` is the scene's, the
-    default of each object's ``material``.
+    Returns ``(vertices (n, 3), offsets (k + 1,), colors (k, 3), materials (k, 2),
+    material_index (k,))`` for the k polygons of all objects (a mesh's are
+    triangles, a primitive's quads and triangles); ``material`` is the
+    scene's, the default of each object's ``material``.  With a
+    ``materials.MaterialResolver`` an object's ``material`` may be a name or
+    any material object, and ``material_index`` says which entry each polygon has.
     """
     if not isinstance(value, list):
         check.fail("objects", f"expected a list of object definitions, got {_kind(check, value)}")
-    parts, colors, materials = [], [], []
+    parts, colors, materials, all_counts, indices = [], [], [], [], []
     for i, item in enumerate(value):
         path = f"objects[{i}]"
         obj = check.object(item, path, _OBJECT_KEYS)
-        color = check.color(obj.get("color", 1), f"{path}.color")
-        mat = check.object(obj.get("material", {}), f"{path}.material", _MATERIAL_KEYS)
-        K = check.number(mat.get("K", material.K), f"{path}.material.K", 0)
-        M = check.number(mat.get("M", material.M), f"{path}.material.M", 0)
+        if resolver is not None:
+            index = resolver.resolve(obj["material"], f"{path}.material") if "material" in obj else 0
+            chosen = resolver.material_of(index)
+            K, M = chosen.K, chosen.M
+            default_color = list(chosen.color) if chosen.color is not None else 1
+        else:
+            index, default_color = 0, 1
+            mat = check.object(obj.get("material", {}), f"{path}.material", _MATERIAL_KEYS)
+            K = check.number(mat.get("K", material.K), f"{path}.material.K", 0)
+            M = check.number(mat.get("M", material.M), f"{path}.material.M", 0)
+        color = check.color(obj.get("color", default_color), f"{path}.color")
         matrix = object_matrix(check, obj, path)
-        triangles = _read_mesh(check, obj, path, base_dir)
+        own_colors = None
+        if "primitive" in obj:
+            local, counts, own_colors = primitive_polygons(check, obj, path)
+        else:
+            for key in sorted(set(obj) & PRIMITIVE_KEYS):
+                check.fail(f"{path}.{key}", "a key of a primitive, not of a mesh")
+            triangles = _read_mesh(check, obj, path, base_dir)
+            local, counts = triangles.reshape(-1, 3), np.full(len(triangles), 3, dtype=np.int64)
         with np.errstate(over="ignore", invalid="ignore"):
-            points = apply_matrix(matrix, triangles.reshape(-1, 3))
+            points = apply_matrix(matrix, local)
         if not np.isfinite(points).all():
             check.fail(path, "the transform takes a vertex beyond the finite numbers")
         parts.append(points)
-        n = len(triangles)
-        colors.append(np.broadcast_to(color, (n, 3)))
+        all_counts.append(counts)
+        n = len(counts)
+        colors.append(own_colors if own_colors is not None else np.broadcast_to(color, (n, 3)))
         materials.append(np.broadcast_to([K, M], (n, 2)))
+        indices.append(np.full(n, index, dtype=np.int32))
     if not parts:
-        return np.zeros((0, 3)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 2))
+        return (np.zeros((0, 3)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)), np.zeros((0, 2)),
+                np.zeros(0, dtype=np.int32))
     vertices = np.concatenate(parts)
-    offsets = np.arange(0, len(vertices) + 1, 3, dtype=np.int64)
-    return vertices, offsets, np.concatenate(colors).astype(np.float64), np.concatenate(materials).astype(np.float64)
+    offsets = np.zeros(sum(len(c) for c in all_counts) + 1, dtype=np.int64)
+    np.cumsum(np.concatenate(all_counts), out=offsets[1:])
+    return (vertices, offsets, np.concatenate(colors).astype(np.float64),
+            np.concatenate(materials).astype(np.float64), np.concatenate(indices))

@@ -272,8 +272,9 @@ def _draw_segment(canvas, x0, y0, k0, x1, y1, k1, width, color):
     np.clip(t, 0.0, 1.0, out=t)
     minor_at = y0 + t * dy
     half = width / 2 * math.sqrt(1 + (dy / dx) ** 2) if major_len > 0 else width / 2
+    # Centres in [minor - half, minor + half): a line on a pixel boundary covers one row, not two.
     first = np.ceil(minor_at - half - 0.5).astype(np.int64)
-    last = np.floor(minor_at + half - 0.5).astype(np.int64)
+    last = np.ceil(minor_at + half - 0.5).astype(np.int64) - 1
     thin = last < first
     first[thin] = last[thin] = np.floor(minor_at[thin]).astype(np.int64)
     counts = last - first + 1

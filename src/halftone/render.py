@@ -30,6 +30,7 @@ class RenderOptions:
     height: Optional[int] = None
     method: str = DEFAULT_METHOD          # the decision procedure: "quad", "edge" or "scanline"
     devices: kernel.Devices = kernel.Devices()   # the inherited-information devices in use
+    threads: int = 1                      # threads for the subdivision; same picture for any number
     mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular" (modes.py)
     falloff: Optional[str] = None         # every material's falloff: "none", "r", "r2", "sqrt"
     highlight: Optional[str] = None       # every material's highlight: "paper", "phong", "blinn"
@@ -68,7 +69,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     entries, segments, sub = kernel.subdivide(screen.kernel, width, height, method=options.method,
-                                              devices=options.devices)
+                                              devices=options.devices, threads=options.threads)
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()

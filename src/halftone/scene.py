@@ -99,8 +99,7 @@ class Scene:
     def extra_colors(self) -> list:
         """Colours beyond the core's: materials' M_color, the fog, the line style."""
         out = []
-        if self.material_table is not None:
-            out += [m.M_color for m in self.material_table.used() if m.M_color is not None]
+        out += [m.M_color for m in self.material_of_all().used() if m.M_color is not None]
         if self.atmosphere is not None:
             out += [self.atmosphere.fog_rgb(self.background), self.atmosphere.density]
         if self.mode == "lines":
@@ -273,7 +272,8 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
     material_index = [_materials.polygon_materials(check, top.get("polygons", []), colors, resolver)]
     materials = None
     if "objects" in top:
-        o_vertices, o_offsets, o_colors, o_materials = parse_objects(check, top["objects"], base_dir, material)
+        o_vertices, o_offsets, o_colors, o_materials, o_index = parse_objects(
+            check, top["objects"], base_dir, material, resolver)
         if len(o_colors):
             materials = np.concatenate([np.tile([material.K, material.M], (len(colors), 1)), o_materials])
             if (materials == (material.K, material.M)).all():
@@ -281,7 +281,7 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
             offsets = np.concatenate([offsets, o_offsets[1:] + offsets[-1]])
             vertices = np.concatenate([vertices, o_vertices])
             colors = np.concatenate([colors, o_colors])
-            material_index.append(_materials.table_from_km(resolver, o_materials))
+            material_index.append(o_index)
     index = np.concatenate(material_index)
     table = resolver.table(index) if index.any() else None
     return Scene(source=source, width=width, height=height, background=background,

@@ -42,7 +42,7 @@ def picture_channels(scene: Scene, mode: str) -> int:
         return 1
     if mode == "lines":
         style = scene.line_style
-        rgb = np.stack([style.line_rgb(), style.background_rgb()])
+        rgb = np.stack([style.line_rgb(), style.background_rgb()] + [item.color for item in scene.overlay])
         return 1 if np.all(rgb == rgb[:, :1]) else 3
     return 1 if scene.is_gray else 3
 

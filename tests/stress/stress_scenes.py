@@ -256,6 +256,31 @@ def crossing_near_plane():
     return _scene(96, 72, camera, polys)
 
 
+def reaching_far_from_the_eye():
+    """Wedges from behind the eye to a million units away, cut by a near plane of
+    1e-6: their planes pass within 1e-6 of the eye, their centroids are 1e6
+    off, and where they are seen their depth is barely past the near plane.
+    (These found three faults: an edge-on test against the centroid dropped
+    such a wedge, a plane offset from the centroid and a near-plane cut
+    interpolated from the far end lost the digits that matter near the eye.)"""
+    rng = np.random.default_rng(5)
+    for _ in range(4):  # the fourth draw of this sequence is the one that found them
+        polys = []
+        for k in range(30):
+            a = rng.normal(size=3)
+            a[2] = -abs(a[2]) - 0.2
+            start = np.array([0, 0, 5.0]) + rng.normal(size=3) * 0.01
+            far = start + a * 1e6
+            side = np.cross(a, rng.normal(size=3))
+            side /= np.linalg.norm(side)
+            behind = start - a * 0.5
+            polys.append(np.array([behind + side * 0.3, far + side * 1e5 * rng.uniform(0.1, 1),
+                                   far - side * 1e5 * rng.uniform(0.1, 1), behind - side * 0.3]))
+    polys.append(np.array([[-1e3, -1e3, -10], [1e3, -1e3, -10], [1e3, 1e3, -10], [-1e3, 1e3, -10.0]]))
+    camera = {"eye": [0, 0, 5], "target": [0, 0, 0], "fov": 60, "near": 1e-6}
+    return _scene(96, 96, camera, polys)
+
+
 def behind_the_eye():
     """Large polygons wholly behind the eye (which a projection without clipping would
     mirror onto the screen), and some straddling it, around a few in front."""
@@ -466,7 +491,7 @@ def random_inside():
 SCENES = {f.__name__: f for f in (
     slivers_long, slivers_any_angle, slivers_on_centres, decals, decals_orthographic,
     on_square_boundaries, on_square_boundaries_interpenetrating, root_sized, root_sized_odd,
-    edge_on, edge_on_orthographic, crossing_near_plane, behind_the_eye, eye_inside_mesh,
+    edge_on, edge_on_orthographic, crossing_near_plane, reaching_far_from_the_eye, behind_the_eye, eye_inside_mesh,
     eye_inside_box_orthographic, deep_stack, deep_stack_one_pixel, many_vertices,
     degenerate_runs, self_touching_on_centres, random_perspective, random_orthographic,
     random_inside)}
