@@ -69,6 +69,11 @@ typedef enum ht_method {
     HT_METHOD_SCANLINE = 2   /* scan lines subdivided in halves (ht_scanline)   */
 } ht_method;
 
+/* options.aa for exact visible areas in edge pixels. */
+typedef enum ht_aa {
+    HT_AA_EXACT = -1
+} ht_aa;
+
 /* Options of one subdivision; ht_default_options() fills the defaults. */
 typedef struct ht_options {
     int32_t width;           /* image width in pixels, 1 .. 2^24 (no default)  */
@@ -81,6 +86,10 @@ typedef struct ht_options {
                                 test that edge only                           */
     int32_t three_part_list; /* 1 (default): a square re-tests only what
                                 intersected its parent; 0: every polygon      */
+    int32_t aa;              /* anti-aliasing: 0 (default) one sample at each
+                                pixel centre; 1 .. 8: squares still complex at
+                                pixel size are subdivided that many levels
+                                more; HT_AA_EXACT: their exact areas        */
     int32_t threads;         /* 1 (default) .. 64: squares (or rows, for the
                                 scan-line method) run on this many threads;
                                 the display file is the same for any number  */
@@ -111,14 +120,30 @@ typedef struct ht_segment {
     int32_t right;
 } ht_segment;
 
+/* With anti-aliasing, a pixel that is still complex at pixel size gets a
+ * record (the polygon at its centre, for the visible-polygon map) and one
+ * fragment for each polygon seen in it: `weight` is the fraction of the
+ * pixel's area where that polygon is seen (-1: background); a pixel's
+ * fragments sum to 1. */
+typedef struct ht_fragment {
+    double weight;
+    int32_t x;
+    int32_t y;
+    int32_t polygon;
+    int32_t unused;
+} ht_fragment;
+
 /* The kernel's output: caller-allocated arrays and the counts written. */
 typedef struct ht_display_file {
     ht_entry *entries;
     int64_t entries_capacity;
     int64_t n_entries;
-    ht_segment *segments;        /* may be NULL with capacity 0 (quad method) */
+    ht_segment *segments;        /* may be NULL with capacity 0 (but edge method) */
     int64_t segments_capacity;
     int64_t n_segments;
+    ht_fragment *fragments;      /* may be NULL with capacity 0 (but with aa)    */
+    int64_t fragments_capacity;  /* too small: HT_ERR_CAPACITY, call again larger */
+    int64_t n_fragments;
 } ht_display_file;
 
 /* What one subdivision did. Level 0 is the root square. */
@@ -134,6 +159,9 @@ typedef struct ht_stats {
     int64_t saved_by_shelving;          /* classifications not made: shelved ones   */
     int64_t saved_by_one_edge_tags;     /* edge tests not made: tagged polygons     */
     int64_t one_line_squares;           /* squares resolved by the edge method's line */
+    int64_t aa_pixels;                  /* pixels anti-aliased                      */
+    int64_t aa_tests;                   /* classifications below pixel size         */
+    int64_t aa_exact_fallbacks;         /* exact pixels too full, sampled instead   */
 } ht_stats;
 
 void ht_default_options(ht_options *options);

@@ -65,6 +65,50 @@ int ht__winding(const double *xy, int64_t begin, int64_t end, double px, double 
 /* Bounding box (x_min, y_min, x_max, y_max) of xy[begin..end). */
 void ht__bbox(const double *xy, int64_t begin, int64_t end, double *bbox);
 
+/* Anti-aliasing of one complex pixel (coverage.c). */
+#define HT_AA_EXACT_FALLBACK 4       /* 16 x 16 samples where exact has no room */
+#define HT_AA_MAX_LINES 128
+#define HT_AA_MAX_EVENTS (HT_AA_MAX_LINES * HT_AA_MAX_LINES / 2 + 4 * HT_AA_MAX_LINES)
+#define HT_AA_MAX_EXACT_CANDIDATES 48
+
+typedef struct ht__line {       /* y = a x + b over x in [x_lo, x_hi] */
+    double a, b, x_lo, x_hi;
+} ht__line;
+
+typedef struct ht__coverage {
+    const double *xy;
+    const int64_t *offsets;
+    const double *planes;
+    int64_t n_polygons;
+    int aa;                      /* levels below pixel size, or HT_AA_EXACT */
+    int32_t *cand;               /* [n] a pixel's candidates ...                   */
+    uint8_t *cand_surrounds;     /* [n] ... and whether each surrounds it          */
+    int32_t *stack;              /* [(levels + 1) * n] candidates of sub-squares   */
+    uint8_t *stack_surrounds;    /* [(levels + 1) * n]                             */
+    int32_t *acc_polygon;        /* [n + 1] the pixel's polygons ...               */
+    double *acc_area;            /* [n + 1] ... and the area each is seen in       */
+    int n_acc;
+    ht__line *lines;             /* [HT_AA_MAX_LINES]                              */
+    int max_lines;
+    double *events;              /* [HT_AA_MAX_EVENTS + 2]                          */
+    int max_events;
+    double *ys;                  /* [HT_AA_MAX_LINES]                              */
+    int max_exact_candidates;
+    int64_t tests;
+} ht__coverage;
+
+/* Bytes of scratch a coverage context needs (0 without anti-aliasing). */
+size_t ht__coverage_scratch_size(int64_t n_polygons, int aa);
+
+/* Point a coverage context's arrays into scratch. */
+void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, int aa);
+
+/* Fill c->acc_* with the area each polygon (-1: background) is seen in,
+ * within the pixel (px, py), among candidates cand[0 .. n) (surrounds[i]:
+ * cand[i] covers the whole pixel).  Returns 0 if exact fell back to samples. */
+int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
+                       const int32_t *cand, const uint8_t *surrounds, int n);
+
 /* HT_OK, or why the polygon arrays cannot be trusted (subdivide.c). */
 int ht__check_polygons(const ht_polygons *polygons);
 

@@ -49,6 +49,9 @@ typedef struct subdivision {
     int8_t *tag_inside;       /* [n] +1: inside is the edge's positive side  */
     int32_t width, height;
     int method, shelve_hidden, one_edge_tags, three_part_list;
+    int aa;                   /* ht_options.aa */
+    double inset;             /* from a square's side to its outermost samples */
+    ht__coverage cov;         /* anti-aliasing scratch of this context */
     ht_display_file *out;
     ht_stats *stats;
     int status;
@@ -78,13 +81,16 @@ void ht_default_options(ht_options *options)
     options->one_edge_tags = 1;
     options->three_part_list = 1;
     options->threads = 1;
+    options->aa = 0;
 }
 
 static int options_valid(const ht_options *o)
 {
     return o && o->width >= 1 && o->height >= 1
         && o->width <= HT_MAX_SIDE && o->height <= HT_MAX_SIDE
-        && o->method >= HT_METHOD_QUAD && o->method <= HT_METHOD_SCANLINE;
+        && o->method >= HT_METHOD_QUAD && o->method <= HT_METHOD_SCANLINE
+        && (o->aa == HT_AA_EXACT || (o->aa >= 0 && o->aa <= 8))
+        && !(o->aa != 0 && o->method == HT_METHOD_SCANLINE);
 }
 
 static size_t surround_capacity(int64_t n, int32_t levels)
@@ -273,6 +279,99 @@ static void emit(subdivision *s, int32_t x, int32_t y, int32_t size, int32_t pol
     emit_rect(s, x, y, size, size, polygon);
 }
 
+/* Share of pixel (i, j)'s area (exact) or samples (aa levels) on the
+ * positive side of the line through (px, py) with direction (dx, dy). */
+static double positive_share(const subdivision *s, int32_t j, int32_t i,
+                             double px, double py, double dx, double dy)
+{
+    if (s->aa == HT_AA_EXACT) {
+        /* the pixel clipped to the half-plane, and its area */
+        const double cx[4] = {j, j + 1.0, j + 1.0, j}, cy[4] = {i, i, i + 1.0, i + 1.0};
+        double vx[8], vy[8];
+        int n = 0;
+        for (int c = 0; c < 4; c++) {
+            const int d = (c + 1) & 3;
+            const double sc = dx * (cy[c] - py) - dy * (cx[c] - px);
+            const double sd = dx * (cy[d] - py) - dy * (cx[d] - px);
+            if (sc >= 0) { vx[n] = cx[c]; vy[n++] = cy[c]; }
+            if ((sc > 0 && sd < 0) || (sc < 0 && sd > 0)) {
+                const double t = sc / (sc - sd);
+                vx[n] = cx[c] + t * (cx[d] - cx[c]);
+                vy[n++] = cy[c] + t * (cy[d] - cy[c]);
+            }
+        }
+        double area = 0;
+        for (int k = 0; k < n; k++) {
+            const int l = (k + 1) % n;
+            area += vx[k] * vy[l] - vx[l] * vy[k];
+        }
+        return fabs(area) * 0.5;
+    }
+    /* sample centres on the positive side, counted a row of samples at a time */
+    const int samples = 1 << s->aa;
+    int64_t count = 0;
+    for (int t = 0; t < samples; t++) {
+        const double ys = i + (t + 0.5) / samples;
+        if (dy == 0) {
+            count += dx * (ys - py) > 0 ? samples : 0;
+            continue;
+        }
+        const double x_line = px + dx * (ys - py) / dy;
+        /* left of the line is the positive side when dy > 0 */
+        double left = ceil((x_line - j) * samples - 0.5);
+        if (left < 0) left = 0;
+        if (left > samples) left = samples;
+        count += dy > 0 ? (int64_t)left : samples - (int64_t)left;
+    }
+    return (double)count / ((double)samples * samples);
+}
+
+static void emit_fragment(subdivision *s, int32_t x, int32_t y, int32_t polygon, double weight)
+{
+    ht_display_file *out = s->out;
+    if (out->n_fragments >= out->fragments_capacity) {
+        s->status = HT_ERR_CAPACITY;
+        return;
+    }
+    ht_fragment *f = &out->fragments[out->n_fragments++];
+    f->weight = weight;
+    f->x = x;
+    f->y = y;
+    f->polygon = polygon;
+    f->unused = 0;
+}
+
+/* With anti-aliasing, the pixels a one-line square's line passes through
+ * get the shares of its two sides: found a row at a time from where the
+ * line enters and leaves the row, so the cost goes with the line's length. */
+static void line_fragments(subdivision *s, int32_t x0, int32_t y0, int32_t size,
+                           double px, double py, double dx, double dy, int32_t pos, int32_t neg)
+{
+    const int32_t w = x0 + size <= s->width ? size : s->width - x0;
+    const int32_t h = y0 + size <= s->height ? size : s->height - y0;
+    for (int32_t i = y0; i < y0 + h && s->status == HT_OK; i++) {
+        double lo, hi;
+        if (dy == 0) {
+            if (!(py >= i && py <= i + 1.0)) continue;
+            lo = x0;
+            hi = x0 + w - 1;
+        } else {
+            const double xa = px + dx * (i - py) / dy, xb = px + dx * (i + 1.0 - py) / dy;
+            lo = floor(fmin(xa, xb));
+            hi = floor(fmax(xa, xb));
+            if (lo < x0) lo = x0;
+            if (hi > x0 + w - 1) hi = x0 + w - 1;
+        }
+        for (int32_t j = (int32_t)lo; j <= (int32_t)hi; j++) {
+            const double share = positive_share(s, j, i, px, py, dx, dy);
+            if (!(share > 0 && share < 1)) continue;
+            s->stats->aa_pixels++;
+            emit_fragment(s, j, i, pos, share);
+            emit_fragment(s, j, i, neg, 1.0 - share);
+        }
+    }
+}
+
 /* Emit a square split by the line through (px, py) with direction (dx, dy):
  * `pos` is seen where dx*(y-py) - dy*(x-px) > 0, `neg` where it is < 0. */
 static void emit_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
@@ -282,6 +381,7 @@ static void emit_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
         emit(s, x0, y0, size, pos);
         return;
     }
+    if (s->aa != 0) line_fragments(s, x0, y0, size, px, py, dx, dy, pos, neg);
     if (dy == 0) {
         /* A horizontal line splits the square into two rectangles of rows:
          * a row whose centre is above py (y < py) has the sign of -dx. */
@@ -519,6 +619,47 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
 static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
                      int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved);
 
+static void antialias(subdivision *s, int32_t x0, int32_t y0,
+                      int64_t s_lo, int64_t top, int64_t p_lo, int64_t p_seen)
+{
+    const double cx = x0 + 0.5, cy = y0 + 0.5;
+    ht__coverage *c = &s->cov;
+    int n = 0;
+    int32_t best = -1;
+    double best_key = INFINITY;
+    for (int64_t i = s_lo; i < top; i++) {
+        const int32_t k = s->surround[i];
+        c->cand[n] = k;
+        c->cand_surrounds[n++] = 1;
+        const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+        if (best < 0 || key < best_key || (key == best_key && k < best)) {
+            best = k;
+            best_key = key;
+        }
+    }
+    for (int64_t i = p_lo; i < p_seen; i++) {
+        const int32_t k = s->list[i].k;
+        c->cand[n] = k;
+        c->cand_surrounds[n++] = 0;
+        const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+        if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
+        if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
+            best = k;
+            best_key = key;
+        }
+    }
+    emit(s, x0, y0, 1, best);
+    c->tests = 0;
+    const int exact = ht__pixel_coverage(c, x0, y0, c->cand, c->cand_surrounds, n);
+    s->stats->aa_pixels++;
+    s->stats->aa_tests += c->tests;
+    if (s->aa == HT_AA_EXACT && !exact) s->stats->aa_exact_fallbacks++;
+    for (int i = 0; i < c->n_acc; i++) {
+        if (!(c->acc_area[i] > 0)) continue;
+        emit_fragment(s, x0, y0, c->acc_polygon[i], c->acc_area[i]);
+    }
+}
+
 static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
                   int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved)
 {
@@ -540,7 +681,7 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
      * size/2 - 1/2; at pixel size, the centre itself): an edge that passes
      * between the centres and the square's boundary changes no pixel, and an
      * edge on a square boundary does not force subdivision down to pixels. */
-    const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size, h = 0.5 * size - 0.5;
+    const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size, h = 0.5 * size - s->inset;
 
     /* Classify the parent's intersecting polygons against the square */
     int64_t p_end = p_hi, top = s_hi;
@@ -571,8 +712,9 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
 
     /* At pixel size: the polygon nearest at the pixel centre.  The square was
      * classified against the centre itself, so every surrounder covers it and
-     * only polygons with an edge through it need their winding number. */
-    if (size == 1) {
+     * only polygons with an edge through it need their winding number.  (With
+     * anti-aliasing the pixel may still be simple over its samples: below.) */
+    if (size == 1 && s->aa == 0) {
         int32_t best = -1;
         double best_key = INFINITY;
         for (int64_t i = s_lo; i < top; i++) {
@@ -676,6 +818,13 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         && one_line(s, x0, y0, size, cx, cy, h, front, visible, n_visible, p_lo, p_seen))
         return;
 
+    /* Anti-aliasing: a pixel still complex gets the polygon at its centre
+     * for the map, and the share of its area each polygon is seen in. */
+    if (size == 1) {
+        antialias(s, x0, y0, s_lo, top, p_lo, p_seen);
+        return;
+    }
+
     /* Otherwise split into four, in prefix order, skipping those off the image */
     const int32_t half = size / 2;
     for (int q = 0; q < 4; q++) {
@@ -727,7 +876,8 @@ typedef struct job {
     int32_t *surround;
     int64_t entries_before, segments_before;   /* frontier-phase records before it */
     int64_t offset, capacity;                  /* its region of the output arrays */
-    int64_t n_entries, n_segments;
+    int64_t fragment_offset, fragment_capacity;
+    int64_t n_entries, n_segments, n_fragments;
     ht_stats stats;
     int status;
 } job;
@@ -756,12 +906,13 @@ static int frontier_for(int32_t threads, int32_t levels)
     return t <= levels - 3 ? t : -1;           /* too small an image: one thread */
 }
 
-static size_t per_thread_scratch(int64_t n, int32_t levels)
+static size_t per_thread_scratch(int64_t n, int32_t levels, int aa)
 {
     const size_t m = (size_t)n;
     size_t bytes = m * (2 * sizeof(int64_t) + sizeof(item) + sizeof(int32_t) + sizeof(int8_t))
                  + surround_capacity(n, levels) * sizeof(int32_t);
-    return (bytes + 15) & ~(size_t)15;
+    bytes = (bytes + 15) & ~(size_t)15;
+    return bytes + ht__coverage_scratch_size(n, aa);
 }
 
 static int64_t frontier_reserve(int frontier)
@@ -796,8 +947,9 @@ size_t ht_subdivide_scratch_size(const ht_polygons *polygons, const ht_options *
     const int32_t levels = root_levels(options->width, options->height, &root);
     const int32_t threads = effective_threads(options);
     const int frontier = frontier_for(threads, levels);
-    if (frontier < 0) return per_thread_scratch(n, levels);
-    return (size_t)(threads + 1) * per_thread_scratch(n, levels) + tiles_scratch(n, frontier);
+    if (frontier < 0) return per_thread_scratch(n, levels, options->aa);
+    return (size_t)(threads + 1) * per_thread_scratch(n, levels, options->aa)
+         + tiles_scratch(n, frontier);
 }
 
 int64_t ht_display_file_capacity(const ht_options *options)
@@ -822,6 +974,13 @@ static void lay_out(subdivision *s, char *scratch, int32_t levels)
     s->surround = s->tag_level + n;
     s->surround_capacity = (int64_t)surround_capacity(n, levels);
     s->tag_inside = (int8_t *)(s->surround + s->surround_capacity);
+    if (s->aa != 0) {
+        const size_t used = per_thread_scratch(n, levels, 0);
+        ht__coverage_lay_out(&s->cov, scratch + used, n, s->aa);
+        s->cov.xy = s->xy;
+        s->cov.offsets = s->offsets;
+        s->cov.planes = s->planes;
+    }
 }
 
 static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
@@ -881,6 +1040,9 @@ static void run_job(tiles *t, job *j, char *scratch)
     region.segments = t->final_out->segments ? t->final_out->segments + j->offset : NULL;
     region.segments_capacity = t->final_out->segments ? j->capacity : 0;
     region.n_segments = 0;
+    region.fragments = t->final_out->fragments ? t->final_out->fragments + j->fragment_offset : NULL;
+    region.fragments_capacity = t->final_out->fragments ? j->fragment_capacity : 0;
+    region.n_fragments = 0;
     memset(&j->stats, 0, sizeof j->stats);
     s.out = &region;
     s.stats = &j->stats;
@@ -890,6 +1052,7 @@ static void run_job(tiles *t, job *j, char *scratch)
     visit(&s, j->level, j->x0, j->y0, j->size, 0, j->n_surround, 0, j->n_items, j->shelved);
     j->n_entries = region.n_entries;
     j->n_segments = region.n_segments;
+    j->n_fragments = region.n_fragments;
     j->status = s.status;
 }
 
@@ -925,16 +1088,25 @@ static void add_stats(ht_stats *into, const ht_stats *from)
     into->saved_by_shelving += from->saved_by_shelving;
     into->saved_by_one_edge_tags += from->saved_by_one_edge_tags;
     into->one_line_squares += from->one_line_squares;
+    into->aa_pixels += from->aa_pixels;
+    into->aa_tests += from->aa_tests;
+    into->aa_exact_fallbacks += from->aa_exact_fallbacks;
 }
 
 /* Run the saved jobs on threads and put every record back in prefix order. */
 static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_out,
                      ht_display_file *out, ht_stats *stats)
 {
-    int64_t offset = t->reserve;
+    int64_t offset = t->reserve, fragment_offset = 0;
+    const int64_t pixels = (int64_t)t->proto->width * t->proto->height;
     for (int64_t i = 0; i < t->n_jobs; i++) {
-        t->jobs[i].offset = offset;
-        offset += t->jobs[i].capacity;
+        job *j = &t->jobs[i];
+        j->offset = offset;
+        offset += j->capacity;
+        /* fragments: each job a share of the room as large as its share of pixels */
+        j->fragment_offset = fragment_offset;
+        j->fragment_capacity = out->fragments ? out->fragments_capacity * j->capacity / pixels : 0;
+        fragment_offset += j->fragment_capacity;
     }
     if (offset > out->entries_capacity || (out->segments && offset > out->segments_capacity))
         return HT_ERR_CAPACITY;
@@ -953,7 +1125,7 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
     pthread_mutex_destroy(&t->lock);
 
-    int64_t we = 0, wg = 0, te = 0, tg = 0;
+    int64_t we = 0, wg = 0, wf = 0, te = 0, tg = 0;
     for (int64_t i = 0; i < t->n_jobs; i++) {
         job *j = &t->jobs[i];
         if (j->status != HT_OK) return j->status;
@@ -966,12 +1138,18 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
                     (size_t)j->n_segments * sizeof(ht_segment));
             wg += j->n_segments;
         }
+        if (j->n_fragments) {
+            memmove(out->fragments + wf, out->fragments + j->fragment_offset,
+                    (size_t)j->n_fragments * sizeof(ht_fragment));
+            wf += j->n_fragments;
+        }
         add_stats(stats, &j->stats);
     }
     for (; te < frontier_out->n_entries; te++) out->entries[we++] = frontier_out->entries[te];
     for (; tg < frontier_out->n_segments; tg++) out->segments[wg++] = frontier_out->segments[tg];
     out->n_entries = we;
     out->n_segments = wg;
+    out->n_fragments = wf;
     return HT_OK;
 }
 
@@ -981,10 +1159,12 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
 {
     if (!polygons || !options_valid(options) || !out || out->entries_capacity < 0
         || out->segments_capacity < 0 || (out->entries_capacity > 0 && !out->entries)
-        || (out->segments_capacity > 0 && !out->segments))
+        || (out->segments_capacity > 0 && !out->segments)
+        || out->fragments_capacity < 0 || (out->fragments_capacity > 0 && !out->fragments))
         return HT_ERR_ARGUMENT;
     out->n_entries = 0;
     out->n_segments = 0;
+    out->n_fragments = 0;
     const int64_t n = polygons->n_polygons;
     /* Check the arrays before trusting any index in them */
     const int checked = ht__check_polygons(polygons);
@@ -1010,6 +1190,10 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.offsets = polygons->offsets;
     s.planes = polygons->planes;
     s.n = n;
+    s.aa = options->aa;
+    /* Samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares,
+     * or (exact) everywhere: how far in from a square's sides they lie. */
+    s.inset = options->aa == 0 ? 0.5 : (options->aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -options->aa));
     lay_out(&s, (char *)scratch, levels);
     s.width = options->width;
     s.height = options->height;
@@ -1042,7 +1226,7 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     }
 
     /* Down to the frontier on this thread, the rest on `threads` threads */
-    const size_t per = per_thread_scratch(n, levels);
+    const size_t per = per_thread_scratch(n, levels, options->aa);
     char *base = (char *)scratch + per;
     tiles t;
     memset(&t, 0, sizeof t);
@@ -1067,6 +1251,7 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     p += slots * sizeof(int8_t);
     p = (char *)(((uintptr_t)p + 15) & ~(uintptr_t)15);
     ht_display_file frontier_out;
+    memset(&frontier_out, 0, sizeof frontier_out);  /* no fragments above pixel size */
     frontier_out.entries = (ht_entry *)p;
     frontier_out.entries_capacity = t.reserve;
     frontier_out.n_entries = 0;

@@ -142,10 +142,12 @@ def main():
         "material": {"K": 0.7, "M": 0.15},
         "polygons": [
             star((0, 0, 0), 1.8, 0.7, 5, color=0.9),
-            {"vertices": [[-2, -2, -0.8], [0.5, -2, 0.8], [0.5, -0.8, 0.8], [-0.8, -0.8, -0.03],
-                          [-0.8, 1.5, -0.03], [-2, 1.5, -0.8]], "color": 0.6},
-            {"vertices": [[-1.2, -1.2, 0.4], [1.7, -1.5, -0.5], [1.4, 1.6, -0.2], [0.2, 0.1, 0.7], [-1.0, 1.4, 0.2]],
-             "color": 0.35},
+            # planar (the renderer refuses polygons that are not): z = 0.64 x + 0.48
+            {"vertices": [[-2, -2, -0.8], [0.5, -2, 0.8], [0.5, -0.8, 0.8], [-0.8, -0.8, -0.032],
+                          [-0.8, 1.5, -0.032], [-2, 1.5, -0.8]], "color": 0.6},
+            # and z = -0.25 x + 0.02 y + 0.17
+            {"vertices": [[-1.2, -1.2, 0.446], [1.7, -1.5, -0.285], [1.4, 1.6, -0.148], [0.2, 0.1, 0.122],
+                          [-1.0, 1.4, 0.448]], "color": 0.35},
         ],
     })
 
@@ -185,6 +187,148 @@ def main():
              "color": [0.4, 0.8, 0.4]},
         ],
     })
+    figures()
+
+
+# --- The paper's pictures (issue 3): Figures 5a-5d and 6, and the extensions ----
+
+def table_with_pencils():
+    """A table with pencils on it, as the paper's introduction imagines: a slab on
+    four legs, a sheet of paper, pencils lying (two of them crossing, so their
+    bodies interpenetrate) and pencils standing in a cup (a tessellated cylinder)."""
+    wood, paint = "wood", "paint"
+    polys = []
+    for p in box((0, -1.2, 0), (7, 0.2, 4.4), color=[0.62, 0.42, 0.24]):
+        polys.append({**p, "material": wood})
+    for x in (-3.2, 3.2):
+        for z in (-1.9, 1.9):
+            polys += [{**p, "material": wood} for p in box((x, -2.55, z), (0.28, 2.5, 0.28), color=[0.5, 0.33, 0.18])]
+    paper = np.array([[-2.6, -1.095, -0.2], [-0.4, -1.095, -0.55], [-0.05, -1.095, 1.45], [-2.25, -1.095, 1.8]])
+    polys.append({"vertices": paper.round(6).tolist(), "color": [0.93, 0.93, 0.88], "material": "sheet"})
+    lying = [((-2.3, -0.98, 0.2), -12, [0.95, 0.78, 0.1]), ((-1.9, -0.98, 1.35), 8, [0.2, 0.45, 0.85]),
+             ((-0.4, -0.98, 0.15), 38, [0.85, 0.15, 0.15]), ((-0.2, -0.98, 1.5), -28, [0.2, 0.65, 0.3]),
+             ((0.9, -0.98, 1.2), 15, [0.55, 0.3, 0.7])]
+    for start, angle, color in lying:
+        a = math.radians(angle)
+        polys += [{**p, "material": paint} for p in pencil(start, (math.cos(a), 0, math.sin(a)), 2.6, 0.12, color)]
+    standing = [((1.95, -1.0, -0.55), (0.25, 1, 0.18), [0.95, 0.78, 0.1]),
+                ((2.2, -1.0, -0.8), (-0.05, 1, -0.3), [0.85, 0.15, 0.15]),
+                ((2.4, -1.0, -0.45), (-0.3, 1, 0.05), [0.2, 0.45, 0.85])]
+    for start, direction, color in standing:
+        polys += [{**p, "material": paint} for p in pencil(start, direction, 2.3, 0.11, color)]
+    cup = {"primitive": "cylinder", "radius": 0.5, "height": 1.05, "segments": 28, "caps": False,
+           "translate": [2.2, -1.1, -0.6], "color": [0.35, 0.47, 0.62], "material": "glaze"}
+    return polys, [cup]
+
+
+def figure5(mode: str):
+    polys, objects = table_with_pencils()
+    # One point light above the table and a little to the left; falloff with r, as
+    # the paper's second scheme, with K about the distances involved (r is 5 to 9 here).
+    scene = {
+        "width": 640, "height": 400, "background": [0.1, 0.1, 0.12], "mode": mode,
+        "camera": {"eye": [1.2, 2.6, 8.2], "target": [0.2, -0.9, 0], "fov": 38},
+        "lights": [{"position": [-2.5, 4.5, 3.5]}],
+        "material": {"K": 6.5, "M": 0.06, "C": 0, "falloff": "r", "u": 0.7, "W": 0, "w": 10},
+        "materials": {
+            "wood": {"W": 1.5, "w": 4},                      # a dull finish: a broad, faint highlight
+            "sheet": {"W": 0.8, "w": 3},
+            "paint": {"W": 3.0, "w": 12},                    # glossy lacquer: sharp highlights
+            "glaze": {"W": 5.0, "w": 30},
+        },
+        "polygons": polys, "objects": objects,
+    }
+    if mode == "lines":
+        scene["lines"] = {"color": 0.05, "background": [0.97, 0.96, 0.92]}
+        scene["background"] = [0.97, 0.96, 0.92]
+    return scene
+
+
+def monkey_saddle_grid(n=41, extent=1.0):
+    """f(z) = z^3 over a square of the complex plane: height Re f, fourth variable Im f."""
+    xs = [extent * (2 * i / (n - 1) - 1) for i in range(n)]
+    height = [[round((x ** 3 - 3 * x * y * y) / 3, 6) for x in xs] for y in xs]
+    fourth = [[round(3 * x * x * y - y ** 3, 6) for x in xs] for y in xs]
+    return xs, height, fourth
+
+
+def figure6(eye, axes_origin):
+    xs, height, fourth = monkey_saddle_grid()
+    extent = xs[-1]
+    legend = []
+    for i in range(101):   # a colour bar of screen-space lines: red (high) at the top to green (low)
+        t = 1 - i / 100
+        hue = 120 * (1 - t)
+        rgb = [1.0, hue / 60, 0.0] if hue <= 60 else [1 - (hue - 60) / 60, 1.0, 0.0]
+        legend.append({"line": [[574, 70 + i * 2.4], [594, 70 + i * 2.4]], "width": 3,
+                       "color": [round(0.9 * c, 4) for c in rgb], "space": "screen"})
+    return {
+        "width": 640, "height": 480, "background": [0.06, 0.06, 0.09], "mode": "color",
+        "camera": {"eye": eye, "target": [0, -0.1, 0], "fov": 36},
+        "lights": [{"position": [3, 6, 5], "intensity": 0.8}, {"direction": [-0.4, -1, -0.6], "intensity": 0.35}],
+        "material": {"K": 0.85, "M": 0.22},
+        "objects": [{"primitive": "grid", "x": [-extent, extent], "y": [-extent, extent], "z": height,
+                     "values": fourth, "rotate": [-90, 0, 0]}],
+        "overlay": [
+            {"axes": axes_origin, "length": [0.6, 0.6, -0.6], "labels": ["Re z", "Re f", "Im z"],
+             "width": 2, "color": 0.85, "size": 13},
+            {"text": "f(z) = z^3 on |Re z|, |Im z| <= 1: height Re f / 3, hue Im f", "at": [20, 24], "space": "screen", "size": 16,
+             "color": 0.92},
+            {"text": "Im f high", "at": [568, 62], "space": "screen", "size": 12, "align": "right", "color": 0.85},
+            {"text": "low", "at": [568, 312], "space": "screen", "size": 12, "align": "right", "color": 0.85},
+        ] + legend,
+    }
+
+
+def extensions_scene():
+    """The CONCLUSION's extensions in one picture: coloured lights, fog, curved
+    surfaces, lines and text placed in 3-space."""
+    return {
+        "width": 640, "height": 400, "background": [0.72, 0.76, 0.82], "mode": "specular",
+        "camera": {"eye": [0.5, 2.4, 9.5], "target": [0, 0.4, -1], "fov": 38},
+        "lights": [{"position": [-4, 5, 4], "color": [1.0, 0.85, 0.7], "intensity": 0.9},
+                   {"position": [5, 3, 1], "color": [0.45, 0.6, 1.0], "intensity": 0.6},
+                   {"direction": [0, -1, 0], "intensity": 0.15}],
+        "material": {"K": 0.9, "M": 0.12, "u": 0.8, "W": 0.6, "w": 20, "highlight": "blinn"},
+        "materials": {"floor": {"W": 0.1, "w": 4}, "chrome": {"W": 1.0, "w": 60, "K": 0.5}},
+        "atmosphere": {"density": 0.07, "start": 6, "color": [0.72, 0.76, 0.82]},
+        "polygons": [{"vertices": [[-8, 0, -14], [8, 0, -14], [8, 0, 5], [-8, 0, 5]], "color": [0.55, 0.55, 0.5],
+                      "material": "floor"}],
+        "objects": [
+            {"primitive": "sphere", "radius": 0.9, "segments": [40, 20], "translate": [-2.2, 0.9, 0],
+             "color": [0.85, 0.2, 0.15]},
+            {"primitive": "torus", "radius": 0.8, "tube": 0.28, "segments": [40, 16], "rotate": [70, 0, 20],
+             "translate": [0.3, 1.0, -0.6], "color": [0.9, 0.75, 0.2], "material": "chrome"},
+            {"primitive": "cylinder", "radius": 0.6, "radius_top": 0, "height": 1.6, "segments": 32,
+             "translate": [2.3, 0, 0.3], "color": [0.25, 0.6, 0.35]},
+            {"primitive": "cylinder", "radius": 0.5, "height": 2.2, "segments": 32,
+             "translate": [-1.0, 0, -6.5], "color": [0.3, 0.45, 0.8]},
+            {"primitive": "sphere", "radius": 1.2, "segments": 32, "translate": [3.5, 1.2, -10],
+             "color": [0.8, 0.4, 0.7]},
+        ],
+        "overlay": [
+            {"axes": [-3.6, 0.01, 2.2], "length": 1.0, "width": 2},
+            {"line": [[-2.2, 1.9, 0], [-2.2, 2.6, 0], [-1.4, 2.9, 0]], "color": 0.1},
+            {"text": "sphere (40 x 20)", "at": [-1.35, 2.9, 0], "size": 13, "color": 0.1},
+            {"text": "torus, chrome", "at": [0.3, 2.0, -0.6], "size": 13, "align": "center", "color": 0.1},
+            {"text": "cone", "at": [2.3, 1.85, 0.3], "size": 13, "align": "center", "color": 0.1},
+            {"text": "far in the fog", "at": [3.5, 2.7, -10], "size": 13, "align": "center", "color": 0.1},
+            {"text": "hidden behind the sphere", "at": [-2.2, 0.9, -1.5], "size": 13, "align": "center",
+             "color": [0.9, 0.1, 0.1]},
+            {"text": "two coloured lights, fog, Blinn highlights", "at": [14, 22], "space": "screen", "size": 15,
+             "color": 0.1},
+        ],
+    }
+
+
+def figures():
+    write("fig5a.json", figure5("lines"))      # the display file's points
+    write("fig5b.json", figure5("gray"))       # s = K|cos theta| / (r + C) + M
+    write("fig5c.json", figure5("color"))      # the same per channel
+    write("fig5d.json", figure5("specular"))   # specular components added
+    write("fig6a.json", figure6([3.0, 2.4, 3.3], [-1.15, -0.75, 1.15]))    # two views of a surface in 4-space
+    write("fig6b.json", figure6([-3.4, 1.5, 2.6], [-0.7, -0.75, -1.15]))
+    write("extensions.json", extensions_scene())
 
 
 if __name__ == "__main__":

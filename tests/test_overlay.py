@@ -24,6 +24,11 @@ def red_pixels(image):
     return (image[..., 0] == 1) & (image[..., 1] == 0) & (image[..., 2] == 0)
 
 
+def reddish(image):
+    """Pixels the (anti-aliased) red text covers at least half."""
+    return image[..., 0] - np.maximum(image[..., 1], image[..., 2]) > 0.3
+
+
 def with_overlay(*items, **top):
     return parse_scene({**BASE, **top, "overlay": list(items)})
 
@@ -67,13 +72,13 @@ def test_the_floor_outline_is_hidden_where_the_card_stands_in_front():
 def test_world_text_is_hidden_behind_the_card_and_screen_text_is_not():
     # Behind the card and wider than it: the part the card covers is hidden, the rest shows.
     hidden = render(with_overlay({"text": "HIDDEN", "at": [0, 0.6, -1], "align": "center", "size": 12, "color": RED}))
-    assert red_pixels(hidden.image).any()
-    assert not (red_pixels(hidden.image) & (hidden.ids == 1)).any()
+    assert reddish(hidden.image).any()
+    assert not (reddish(hidden.image) & (hidden.ids == 1)).any()
     assert hidden.stats["shading"]["overlay"]["pixels_hidden"] > 0
     shown = render(with_overlay({"text": "SHOWN", "at": [0, 0.6, 1.5], "align": "center", "size": 12, "color": RED}))
-    assert red_pixels(shown.image).sum() > 10
+    assert reddish(shown.image).sum() > 10
     screen = render(with_overlay({"text": "TOP", "at": [50, 45], "space": "screen", "size": 12, "color": RED}))
-    assert red_pixels(screen.image).sum() > 10
+    assert reddish(screen.image).sum() > 10
 
 
 def test_screen_lines_are_pixel_coordinates():

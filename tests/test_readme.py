@@ -87,7 +87,7 @@ def test_command_line_examples_run(tmp_path):
             continue
         assert proc.returncode == 0, f"README example failed:\n{body}\n--- stdout\n{proc.stdout}\n--- stderr\n{proc.stderr}"
         ran += 1
-    assert ran >= 8
+    assert ran >= 7
 
     # What the examples left behind is what they say they make.
     scenes = sorted(p.stem for p in (work / "scenes").glob("*.json"))

@@ -19,7 +19,6 @@ import json
 import os
 import sys
 import time
-from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Iterator, Optional
 

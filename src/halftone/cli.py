@@ -26,6 +26,19 @@ class BadInput(click.ClickException):
         click.echo(f"halftone: error: {self.format_message()}", err=True)
 
 
+def _aa_option(value: str, method: str):
+    """--aa as RenderOptions.aa: 0..8 or "exact"; a clear error otherwise."""
+    from halftone.kernel import aa_value
+
+    try:
+        aa_value(value)
+    except ValueError as e:
+        raise BadInput(str(e)) from None
+    if value != "0" and method == "scanline":
+        raise BadInput("--aa needs --method quad or edge: scan lines sample pixel centres only")
+    return value if value == "exact" else int(value)
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, "--version", prog_name="halftone")
 def main():
@@ -59,7 +72,7 @@ def main():
 @click.option("-j", "--jobs", type=click.IntRange(min=1),
               help="Scenes rendered at once, in worker processes (default: the number of cores).")
 @click.option("--keep-going", is_flag=True, help="After a scene fails, render the rest (default: stop).")
-@click.option("--mode", type=click.Choice(["lines", "gray", "color", "specular"]),
+@click.option("--mode", type=click.Choice(["lines", "gray", "color", "specular", "flat"]),
               help="Display mode (overrides the scene's): Figure 5a lines, 5b gray, 5c color, 5d specular.")
 @click.option("--falloff", type=click.Choice(["none", "r", "r2", "sqrt"]),
               help="Distance falloff f(r) of every material (overrides the scene's).")
@@ -74,11 +87,15 @@ def main():
               help="The paper's decision procedure: squares until empty or covered (quad), "
                    "also stopping at one edge or intersection line (edge), or scan lines "
                    "subdivided in halves (scanline).")
+@click.option("--aa", default="0", show_default=True, metavar="N|exact",
+              help="Anti-aliasing: pixels still holding an edge are subdivided N (0-8) levels "
+                   "more and given the area-weighted average, or their exact visible areas "
+                   "(exact). Pixels inside one polygon are shaded once.")
 @click.option("--threads", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Threads for one render's subdivision (tiles, or rows for scanline); "
                    "the picture is the same for any number.")
 def render_command(scenes, output, ids_path, width, height, stats_path, manifest, jobs, keep_going,
-                   mode, falloff, highlight, bit_depth, scheduler, method, threads):
+                   mode, falloff, highlight, bit_depth, scheduler, method, aa, threads):
     """Render SCENES (JSON scene files, '-' for standard input) to PNG.
 
     One scene and -o FILE.png (or -o -) renders it there; with -o DIR/ every
@@ -109,7 +126,7 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
         raise BadInput("no scenes to render: give scene files or --manifest")
     options = RenderOptions(width=width, height=height, mode=mode, falloff=falloff, highlight=highlight,
                             bit_depth=int(bit_depth) if bit_depth else None, method=method,
-                            threads=threads)
+                            threads=threads, aa=_aa_option(aa, method))
     single = output == "-" or (len(scene_list) == 1 and not batch.is_folder(output) and not scheduler)
     if single:
         if len(scene_list) > 1:

@@ -1,7 +1,8 @@
 """Compare pictures with golden ones: metrics, a tolerance, and a picture of the differences.
 
-Values are compared in 8-bit levels (0..255; a 16-bit image is scaled to
-that range), channel by channel.  A gray image compared with an RGB one is
+Values are compared in 8-bit levels (0..255; a 16-bit gray image is scaled
+to that range, and a 16-bit RGB one is read at 8 bits, as Pillow reads it),
+channel by channel.  A gray image compared with an RGB one is
 taken as RGB with three equal channels, and an image without alpha as
 opaque, so a picture is compared by what it shows, not how it is stored.
 

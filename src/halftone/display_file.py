@@ -6,6 +6,8 @@ paper's first decision procedure the pixel-size records lie along visible
 edges and visible intersections; the larger ones are areas one polygon fills.
 The second (edge) procedure adds segments: squares split by one line, with a
 polygon on either side.  The third (scan line) writes runs one row high.
+With anti-aliasing, each pixel still complex at pixel size also has
+fragments: the polygons seen in it and the share of its area each covers.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ class DisplayFile:
     width: int
     height: int
     segments: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=kernel.SEGMENT_DTYPE))
+    fragments: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=kernel.FRAGMENT_DTYPE))
 
     def __len__(self) -> int:
         return len(self.entries) + len(self.segments)

@@ -68,6 +68,28 @@ SEGMENT_DTYPE = np.dtype([("x_first", "<f8"), ("dx_dy", "<f8"), ("x", "<i4"), ("
                           ("w", "<i4"), ("h", "<i4"), ("left", "<i4"), ("right", "<i4")])
 assert SEGMENT_DTYPE.itemsize == ffi.sizeof("ht_segment")
 
+#: numpy view of ``ht_fragment``: the share of an anti-aliased pixel a polygon is seen in.
+FRAGMENT_DTYPE = np.dtype([("weight", "<f8"), ("x", "<i4"), ("y", "<i4"), ("polygon", "<i4"),
+                           ("unused", "<i4")])
+assert FRAGMENT_DTYPE.itemsize == ffi.sizeof("ht_fragment")
+
+#: --aa settings and their ht_options.aa values.
+AA_EXACT = "exact"
+
+
+def aa_value(aa) -> int:
+    """ht_options.aa for an --aa setting: 0..8 levels below pixel size, or "exact"."""
+    if aa in (AA_EXACT, lib.HT_AA_EXACT):
+        return lib.HT_AA_EXACT
+    try:
+        levels = int(aa)
+    except (TypeError, ValueError):
+        raise ValueError(f"--aa must be 0 to 8 or 'exact', got {aa!r}") from None
+    if not 0 <= levels <= 8:
+        raise ValueError(f"--aa must be 0 to 8 or 'exact', got {aa!r}")
+    return levels
+
+
 #: --method names and their ht_method values.
 METHODS = {"quad": lib.HT_METHOD_QUAD, "edge": lib.HT_METHOD_EDGE, "scanline": lib.HT_METHOD_SCANLINE}
 
@@ -83,7 +105,7 @@ class Devices:
 
 _STAT_FIELDS = ("classification_tests", "edge_tests", "depth_tests", "polygons_shelved",
                 "saved_by_three_part_list", "saved_by_shelving", "saved_by_one_edge_tags",
-                "one_line_squares")
+                "one_line_squares", "aa_pixels", "aa_tests", "aa_exact_fallbacks")
 
 
 @dataclass(frozen=True)
@@ -94,9 +116,12 @@ class SubdivisionStats:
 
 
 def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "quad",
-              devices: Devices = Devices(), threads: int = 1):
-    """Run the subdivision; return (entries int32 (n, 5), segments SEGMENT_DTYPE (m,), stats).
+              devices: Devices = Devices(), threads: int = 1, aa=0):
+    """Run the subdivision; return (entries, segments, fragments, stats).
 
+    entries: int32 (n, 5) squares; segments: SEGMENT_DTYPE (m,), squares split
+    by a line (edge method); fragments: FRAGMENT_DTYPE (f,), the shares of
+    anti-aliased pixels (``aa``: 0..8 levels below pixel size, or "exact").
     ``threads`` > 1 runs tiles (rows for "scanline") in parallel, with the GIL
     released; the display file is the same record for record.
     """
@@ -113,6 +138,9 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     options.one_edge_tags = int(devices.one_edge_tags)
     options.three_part_list = int(devices.three_part_list)
     options.threads = max(1, min(int(threads), 64))
+    options.aa = aa_value(aa)
+    if options.aa != 0 and method == "scanline":
+        raise ValueError("--aa needs --method quad or edge: scan lines sample pixel centres only")
     size = lib.ht_subdivide_scratch_size(c.struct, options)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
@@ -122,13 +150,23 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     capacity = lib.ht_display_file_capacity(options)
     entries = np.empty((capacity, 5), dtype=np.int32)
     segments = np.empty(capacity if method == "edge" else 0, dtype=SEGMENT_DTYPE)
-    out = ffi.new("ht_display_file *")
-    out.entries = ffi.from_buffer("ht_entry[]", entries)
-    out.entries_capacity = entries.shape[0]
-    out.segments = ffi.from_buffer("ht_segment[]", segments) if len(segments) else ffi.NULL
-    out.segments_capacity = len(segments)
-    stats = ffi.new("ht_stats *")
-    status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size, out, stats)
+    # Fragments: a few per anti-aliased pixel; on overflow, again with more room.
+    fragments = np.empty(4 * capacity if options.aa else 0, dtype=FRAGMENT_DTYPE)
+    while True:
+        out = ffi.new("ht_display_file *")
+        out.entries = ffi.from_buffer("ht_entry[]", entries)
+        out.entries_capacity = entries.shape[0]
+        out.segments = ffi.from_buffer("ht_segment[]", segments) if len(segments) else ffi.NULL
+        out.segments_capacity = len(segments)
+        out.fragments = ffi.from_buffer("ht_fragment[]", fragments) if len(fragments) else ffi.NULL
+        out.fragments_capacity = len(fragments)
+        stats = ffi.new("ht_stats *")
+        status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size, out, stats)
+        if status == lib.HT_ERR_CAPACITY and options.aa and out.n_fragments >= 0 \
+                and len(fragments) < 64 * capacity:
+            fragments = np.empty(2 * len(fragments), dtype=FRAGMENT_DTYPE)
+            continue
+        break
     _check("ht_subdivide", status)
     levels = stats.levels
     result = SubdivisionStats(
@@ -137,7 +175,8 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
         counts={name: int(getattr(stats, name)) for name in _STAT_FIELDS},
     )
     # Views: the untouched tails were never paged in.
-    return entries[: out.n_entries], segments[: out.n_segments], result
+    return (entries[: out.n_entries], segments[: out.n_segments], fragments[: out.n_fragments],
+            result)
 
 
 def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = None) -> np.ndarray:

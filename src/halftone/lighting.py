@@ -345,6 +345,16 @@ class LightingModel:
             s = T * s + (1.0 - T) * self.fog_color
         return s
 
+    def values(self, pix: np.ndarray, poly: np.ndarray, width: int) -> np.ndarray:
+        """Each pixel's value on its polygon (-1: background), clamped to 0..1: the
+        table where the polygon's shading is constant, else evaluated."""
+        out = self.table[poly]
+        sel = np.flatnonzero(self.varies[poly])
+        if len(sel):
+            out[sel] = self.evaluate(pix[sel], poly[sel], width)
+        np.clip(out, 0.0, 1.0, out=out)
+        return out
+
     def _power_w(self, cos, poly, where):
         self.counts["power_w"] += int(np.count_nonzero(where))
         return power_each(cos, self.w[poly])

@@ -21,7 +21,7 @@ from typing import Optional
 
 import numpy as np
 
-MODES = ("lines", "gray", "color", "specular")
+MODES = ("lines", "gray", "color", "specular", "flat")
 BIT_DEPTHS = (8, 16)
 
 _LINES_KEYS = {"color", "background"}

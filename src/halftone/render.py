@@ -14,8 +14,10 @@ import numpy as np
 from halftone import kernel
 from halftone.camera import make_view, project_polygons
 from halftone.display_file import DisplayFile
-from halftone.scene import MAX_PIXELS, MAX_SIDE, Scene
-from halftone.shading import shade
+from halftone.limits import current_limits
+from halftone.scene import Scene
+from halftone.antialias import composite
+from halftone.shading import point_values, shade
 
 #: The decision procedure used unless asked otherwise: the one that wins the
 #: benchmark on most scenes (README, "The three decision procedures").
@@ -31,7 +33,8 @@ class RenderOptions:
     method: str = DEFAULT_METHOD          # the decision procedure: "quad", "edge" or "scanline"
     devices: kernel.Devices = kernel.Devices()   # the inherited-information devices in use
     threads: int = 1                      # threads for the subdivision; same picture for any number
-    mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular" (modes.py)
+    aa: object = 0                        # anti-aliasing: 0..8 levels below pixel size, or "exact"
+    mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular", "flat" (modes.py)
     falloff: Optional[str] = None         # every material's falloff: "none", "r", "r2", "sqrt"
     highlight: Optional[str] = None       # every material's highlight: "paper", "phong", "blinn"
     bit_depth: Optional[int] = None       # PNG samples: 8 or 16 (the scene's bit_depth by default)
@@ -49,11 +52,12 @@ class RenderResult:
 def image_size(scene: Scene, options: RenderOptions) -> tuple[int, int]:
     width = options.width if options.width is not None else scene.width
     height = options.height if options.height is not None else scene.height
+    limits = current_limits()  # HALFTONE_MAX_SIDE, HALFTONE_MAX_PIXELS override the defaults
     for name, value in (("width", width), ("height", height)):
-        if not 1 <= value <= MAX_SIDE:
-            raise ValueError(f"{name} must be from 1 to {MAX_SIDE}, got {value}")
-    if width * height > MAX_PIXELS:
-        raise ValueError(f"{width}x{height} is over the limit of {MAX_PIXELS} pixels")
+        if not 1 <= value <= limits.max_side:
+            raise ValueError(f"{name} must be from 1 to {limits.max_side}, got {value}")
+    if width * height > limits.max_pixels:
+        raise ValueError(f"{width}x{height} is over the limit of {limits.max_pixels} pixels (HALFTONE_MAX_PIXELS)")
     return width, height
 
 
@@ -68,8 +72,9 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times["geometry"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    entries, segments, sub = kernel.subdivide(screen.kernel, width, height, method=options.method,
-                                              devices=options.devices, threads=options.threads)
+    entries, segments, fragments, sub = kernel.subdivide(
+        screen.kernel, width, height, method=options.method, devices=options.devices,
+        threads=options.threads, aa=options.aa)
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -80,6 +85,11 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     shading_stats = {}
     image = shade(scene, screen, kernel_ids, mode=options.mode, falloff=options.falloff,
                   highlight=options.highlight, stats=shading_stats)
+    if len(fragments):
+        pixels = fragments["y"].astype(np.int64) * width + fragments["x"]
+        values = point_values(scene, screen, pixels, fragments["polygon"], width, mode=options.mode,
+                              falloff=options.falloff, highlight=options.highlight)
+        composite(image, fragments, values)
     # Kernel polygon numbers back to the scene's indices, for the map and the display file.
     lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
     ids = lookup[kernel_ids]
@@ -88,6 +98,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     scene_segments = segments.copy()
     scene_segments["left"] = lookup[segments["left"]]
     scene_segments["right"] = lookup[segments["right"]]
+    scene_fragments = fragments.copy()
+    scene_fragments["polygon"] = lookup[fragments["polygon"]]
     times["shade"] = time.perf_counter() - t
 
     stats = {
@@ -100,10 +112,13 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         "squares_per_level": sub.squares_per_level,
         "polygons_per_level": sub.polygons_per_level,
         **sub.counts,
-        "display_file": {"squares": len(entries), "segments": len(segments)},
+        "aa": options.aa,
+        "display_file": {"squares": len(entries), "segments": len(segments),
+                         "fragments": len(fragments)},
         "shading": shading_stats,
         "time_s": times,
     }
-    display_file = DisplayFile(scene_entries, width, height, segments=scene_segments)
+    display_file = DisplayFile(scene_entries, width, height, segments=scene_segments,
+                               fragments=scene_fragments)
     return RenderResult(image=image, ids=ids, display_file=display_file, stats=stats,
                         bit_depth=options.bit_depth or scene.bit_depth)

@@ -17,6 +17,7 @@ from typing import Any, Optional
 import numpy as np
 
 from halftone.errors import SceneError
+from halftone.limits import Limits, current_limits, non_planar, variable
 from halftone.objects import PAPER_FORM_KEYS, paper_form_vertices, parse_objects
 from halftone import materials as _materials
 from halftone.atmosphere import Atmosphere, parse_atmosphere
@@ -24,10 +25,11 @@ from halftone.materials import Material, MaterialTable
 from halftone.modes import LineStyle, parse_bit_depth, parse_line_style, parse_mode
 from halftone.overlay import overlay_colors, parse_overlay
 
-# Scene-wide limits, refused up front rather than by running out of memory.
-MAX_PIXELS = 1 << 26          # 64 Mpixel, e.g. 8192 x 8192
-MAX_SIDE = 1 << 16            # pixels on one side
-MAX_FILE_BYTES = 1 << 31      # 2 GiB of JSON
+# Scene-wide limits, refused up front rather than by running out of memory:
+# the defaults; HALFTONE_MAX_* variables override them (see limits.py).
+MAX_PIXELS = Limits.max_pixels          # 64 Mpixel, e.g. 8192 x 8192
+MAX_SIDE = Limits.max_side              # pixels on one side
+MAX_FILE_BYTES = Limits.max_file_bytes  # 512 MiB of JSON
 
 DEFAULT_WIDTH = 512
 DEFAULT_HEIGHT = 512
@@ -75,7 +77,7 @@ class Scene:
     extra: dict = field(default_factory=dict)
     materials: Optional[np.ndarray] = None  # float64 (n_polygons, 2): K, M per polygon; None: `material` for all
     # How the picture is made (materials.py, modes.py, atmosphere.py):
-    mode: Optional[str] = None              # "lines", "gray", "color", "specular"; None: gray or color
+    mode: Optional[str] = None              # "lines", "gray", "color", "specular", "flat"; None: gray or color
     material_table: Optional[MaterialTable] = None  # every polygon's material; None: `material` for all
     atmosphere: Optional[Atmosphere] = None
     line_style: LineStyle = field(default_factory=LineStyle)
@@ -127,8 +129,10 @@ def load_json(path: str, text: Optional[str] = None) -> Any:
             size = os.path.getsize(path)
         except OSError as e:
             raise SceneError(source, "", f"cannot read: {e.strerror or e}") from None
-        if size > MAX_FILE_BYTES:
-            raise SceneError(source, "", f"file is {size} bytes, over the limit of {MAX_FILE_BYTES}")
+        limit = current_limits().max_file_bytes
+        if size > limit:
+            raise SceneError(source, "", f"file is {size} bytes, over the limit of {limit} "
+                                         f"({variable('max_file_bytes')})")
         try:
             with open(path, "rb") as f:
                 raw = f.read()
@@ -164,8 +168,9 @@ def load_scene(path: str, text: Optional[str] = None, base_dir: Optional[str] = 
 class _Checker:
     """Validation helpers that know the file name for their messages."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, limits: Optional[Limits] = None):
         self.source = source
+        self.limits = limits if limits is not None else current_limits()
 
     def fail(self, path: str, message: str):
         raise SceneError(self.source, path, message)
@@ -201,7 +206,16 @@ class _Checker:
     def point(self, value, path: str) -> np.ndarray:
         if not isinstance(value, list) or len(value) != 3 or not all(map(_is_number, value)):
             self.fail(path, f"expected 3 finite numbers, got {_describe_list(value)}")
-        return np.array(value, dtype=np.float64)
+        point = np.array(value, dtype=np.float64)
+        self.coordinates(point, path)
+        return point
+
+    def coordinates(self, array: np.ndarray, path: str):
+        """Refuse coordinates whose squares would overflow (HALFTONE_MAX_COORDINATE)."""
+        limit = self.limits.max_coordinate
+        if array.size and not np.abs(array).max() <= limit:
+            self.fail(path, f"coordinate {np.abs(array).max():g} is beyond the limit of {limit:g} "
+                            f"({variable('max_coordinate')})")
 
     def color(self, value, path: str) -> np.ndarray:
         if _is_number(value):
@@ -257,17 +271,20 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
     in turn (mesh files relative to ``base_dir``, default the current folder).
     """
     check = _Checker(source)
+    limits = check.limits
     top = check.object(data, "", _TOP_KEYS)
 
-    width = check.integer(top.get("width", DEFAULT_WIDTH), "width", 1, MAX_SIDE)
-    height = check.integer(top.get("height", DEFAULT_HEIGHT), "height", 1, MAX_SIDE)
-    if width * height > MAX_PIXELS:
-        check.fail("width", f"{width}x{height} is over the limit of {MAX_PIXELS} pixels")
+    width = check.integer(top.get("width", DEFAULT_WIDTH), "width", 1, limits.max_side)
+    height = check.integer(top.get("height", DEFAULT_HEIGHT), "height", 1, limits.max_side)
+    if width * height > limits.max_pixels:
+        check.fail("width", f"{width}x{height} is over the limit of {limits.max_pixels} pixels "
+                            f"({variable('max_pixels')})")
     background = check.color(top.get("background", 0), "background")
     camera = _parse_camera(check, top.get("camera", {}))
     lights = _parse_lights(check, top.get("lights"), camera)
     material = _parse_material(check, top.get("material", {}))
     vertices, offsets, colors = _parse_polygons(check, top.get("polygons", []))
+    _check_planar(check, vertices, offsets)
     resolver = _materials.MaterialResolver(check, material, _materials.parse_named(check, top.get("materials", {}), material))
     material_index = [_materials.polygon_materials(check, top.get("polygons", []), colors, resolver)]
     materials = None
@@ -279,6 +296,9 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
             if (materials == (material.K, material.M)).all():
                 materials = None
             offsets = np.concatenate([offsets, o_offsets[1:] + offsets[-1]])
+            if len(vertices) + len(o_vertices) > limits.max_vertices:
+                check.fail("objects", f"the scene has {len(vertices) + len(o_vertices)} vertices, over the "
+                                      f"limit of {limits.max_vertices} ({variable('max_vertices')})")
             vertices = np.concatenate([vertices, o_vertices])
             colors = np.concatenate([colors, o_colors])
             material_index.append(o_index)
@@ -354,6 +374,7 @@ def _parse_polygons(check: _Checker, value):
     vertex_lists = []
     colors = np.ones((n, 3), dtype=np.float64)
     allowed = _POLYGON_KEYS
+    total, max_vertices = 0, check.limits.max_vertices
     for i, poly in enumerate(value):
         if type(poly) is not dict or not poly.keys() <= allowed:
             check.object(poly, f"polygons[{i}]", allowed)
@@ -369,6 +390,10 @@ def _parse_polygons(check: _Checker, value):
                 check.fail(f"polygons[{i}].vertices", f"expected a list of [x, y, z] points, got {_kind(vs)}")
             check.fail(f"polygons[{i}].vertices", f"a polygon needs at least 3 vertices, got {len(vs)}")
         counts[i] = len(vs)
+        total += len(vs)
+        if total > max_vertices:  # before any array is made
+            check.fail(f"polygons[{i}]", f"the scene has over {max_vertices} vertices, the limit "
+                                         f"({variable('max_vertices')})")
         vertex_lists.append(vs)
         if "color" in poly:
             colors[i] = check.color(poly["color"], f"polygons[{i}].color")
@@ -378,9 +403,24 @@ def _parse_polygons(check: _Checker, value):
     if vertices is None:
         _find_bad_vertex(check, vertex_lists)
         raise AssertionError("a bad vertex was expected")  # pragma: no cover
+    if len(vertices) and not np.abs(vertices).max() <= check.limits.max_coordinate:
+        far = int(np.argmax(np.abs(vertices).max(axis=1)))
+        i = int(np.searchsorted(np.cumsum(counts), far, side="right"))
+        check.coordinates(vertices[far], f"polygons[{i}].vertices[{far - int(np.sum(counts[:i]))}]")
     offsets = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
     return vertices, offsets, colors
+
+
+def _check_planar(check: _Checker, vertices: np.ndarray, offsets: np.ndarray):
+    """Refuse a polygon whose vertices leave its plane by more than HALFTONE_PLANARITY of its size."""
+    tolerance = check.limits.planarity
+    found = non_planar(vertices, offsets, tolerance)
+    if found is not None:
+        k, j, deviation, size = found
+        check.fail(f"polygons[{k}]", f"not planar: vertex {j} is {deviation:.3g} off the polygon's plane, "
+                                     f"{deviation / size:.2g} of its size (at most {tolerance:g}, "
+                                     f"{variable('planarity')})")
 
 
 def _fast_vertices(flat: list) -> Optional[np.ndarray]:

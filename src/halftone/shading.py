@@ -19,6 +19,7 @@ from typing import Optional
 import numpy as np
 
 from halftone.camera import ScreenPolygons
+from halftone.composite import LayerTable, TransparencyError, composite, translucent
 from halftone.lighting import LightingModel, to_channels
 from halftone.lines import line_points
 from halftone.overlay import Canvas, draw
@@ -49,12 +50,15 @@ def picture_channels(scene: Scene, mode: str) -> int:
 
 def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
           mode: Optional[str] = None, falloff: Optional[str] = None, highlight: Optional[str] = None,
-          stats: Optional[dict] = None) -> np.ndarray:
+          stats: Optional[dict] = None, entries: Optional[np.ndarray] = None,
+          layers: Optional[LayerTable] = None) -> np.ndarray:
     """The picture in [0, 1]: (height, width) when gray, else (height, width, 3).
 
     ``kernel_ids`` is the scanned map of screen polygon numbers (-1: background).
     ``mode``, ``falloff`` and ``highlight`` override the scene's; what was
-    evaluated goes into ``stats`` (a dict) if given.
+    evaluated goes into ``stats`` (a dict) if given.  Translucent polygons
+    need the display file's square records ``entries`` (kernel numbers) and
+    their ``layers`` (composite.py).
     """
     mode = resolve_mode(scene, mode)
     channels = picture_channels(scene, mode)
@@ -62,8 +66,10 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
     info = {"mode": mode, "channels": channels}
     if mode == "lines":
         image = _lines(scene, screen, kernel_ids, channels, info)
+    elif mode == "flat":
+        image = _flat(scene, screen, kernel_ids, channels, info)
     else:
-        image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info)
+        image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers)
     if scene.overlay:
         info["overlay"] = _overlay(scene, screen, kernel_ids, image, channels, mode)
     if stats is not None:
@@ -82,9 +88,20 @@ def _lines(scene, screen, kernel_ids, channels, info) -> np.ndarray:
     return image
 
 
-def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info) -> np.ndarray:
+def translucent_polygons(scene: Scene, screen: ScreenPolygons, mode: Optional[str] = None):
+    """Bool (n,) of the screen polygons the kernel must layer (opacity < 1), or None."""
+    if resolve_mode(scene, mode) == "lines" or len(screen.source_index) == 0:
+        return None
+    return translucent(scene.material_of_all().column("opacity")[screen.source_index])
+
+
+def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers) -> np.ndarray:
     height, width = kernel_ids.shape
     model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
+    if layers is None and translucent(model.opacity) is not None:
+        raise TransparencyError(
+            f"{scene.source}: translucent polygons (opacity < 1) need the kernel's layer table "
+            "(kernel.subdivide(translucent=...)), which this build of the kernel does not provide yet")
     image = np.empty((height * width, channels))
     band_rows = max(1, BAND_PIXELS // width)
     any_varies = bool(model.varies.any())
@@ -105,6 +122,11 @@ def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info) ->
         if outside.any():
             clamped += int(np.count_nonzero(outside.any(axis=1)))
             np.clip(out, 0.0, 1.0, out=out)
+    if layers is not None:
+        info["translucent"] = composite(model, image, entries, layers, width)
+        outside = (image < 0.0) | (image > 1.0)
+        if outside.any():
+            np.clip(image, 0.0, 1.0, out=image)
     info.update({
         "lighting": True,
         "runs": runs,
@@ -162,3 +184,36 @@ def _surface_points(screen: ScreenPolygons, flat: np.ndarray, ids: np.ndarray, w
         zv = -1.0 / key
         return p * zv, q * zv, zv
     return p, q, key
+
+
+def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarray:
+    """Each screen polygon's own colour, and the background last."""
+    rgb = np.concatenate([scene.colors[screen.source_index], scene.background[None, :]])
+    return rgb[:, :channels] if channels == 1 else rgb
+
+
+def _flat(scene, screen, kernel_ids, channels, info) -> np.ndarray:
+    """`flat` mode: every polygon exactly its colour, no lighting (the error benchmark's)."""
+    info.update({"lighting": False})
+    return _flat_table(scene, screen, channels)[kernel_ids.ravel()]
+
+
+def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polygons: np.ndarray,
+                 width: int, *, mode: Optional[str] = None, falloff: Optional[str] = None,
+                 highlight: Optional[str] = None) -> np.ndarray:
+    """Value (n, channels) of screen polygon polygons[i] (-1: background) at the
+    centre of flat pixel index pixels[i], by the same shading functions as shade():
+    what an anti-aliased pixel's fragments are weighted by."""
+    mode = resolve_mode(scene, mode)
+    channels = picture_channels(scene, mode)
+    if mode == "flat":
+        return _flat_table(scene, screen, channels)[polygons]
+    if mode == "lines":
+        raise ValueError("lines mode draws the display file's points; it has nothing to anti-alias")
+    model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
+    values = model.table[polygons].copy()
+    varies = np.flatnonzero(model.varies[polygons])
+    if len(varies):
+        values[varies] = model.evaluate(pixels[varies], polygons[varies], width)
+    return np.clip(values, 0.0, 1.0)
+

@@ -41,8 +41,14 @@ def test_power_of_two_scale_gives_the_same_map_exactly(name, exponent):
         assert (other == base).all(), f"{name} x 2^{exponent} ({method}): {(other != base).sum()} pixels changed"
 
 
-@pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("how", sorted(ROUNDED))
+# Not moved: reaching_far_from_the_eye.  Moved 1e6 away its vertices round by
+# 1e-10, a ten-thousandth of how far its planes pass from the eye, so the moved
+# scene is no longer planar at the precision that decides it.
+ROUNDED_CASES = [(name, how) for name in NAMES for how in sorted(ROUNDED)
+                 if not (how == "move 1e6" and name == "reaching_far_from_the_eye")]
+
+
+@pytest.mark.parametrize("name, how", ROUNDED_CASES)
 def test_rounded_scale_and_move_give_the_same_map(name, how):
     data = SCENES[name]()
     moved = ROUNDED[how](data)

@@ -1,0 +1,282 @@
+/* coverage.c - anti-aliasing: what share of an edge pixel each polygon is seen in. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "halftone.h"
+#include "internal.h"
+
+/* Two ways, both for a pixel the subdivision found still complex at pixel
+ * size, given the polygons that may be seen in it (its surrounders and the
+ * polygons intersecting it):
+ *
+ * - samples: the subdivision goes on below pixel size, `levels` more levels,
+ *   to squares of 1/2^levels pixel, each classified against the square its
+ *   sample centres span and emitted whole when simple; a square of one
+ *   sample takes the polygon nearest at its centre.  Each square adds its
+ *   area to what it shows.
+ * - exact: the pixel is cut into vertical slabs at every x where something
+ *   changes (a vertex, two edges crossing, an edge meeting the line where two
+ *   polygons interpenetrate, any of these meeting the pixel's top or bottom);
+ *   within a slab no two lines cross, so between two neighbouring lines one
+ *   polygon is seen, and that trapezoid's area is its width times its height
+ *   at the slab's middle.  This is the exact visible area of each polygon in
+ *   the pixel (Catmull 1978 gets it by clipping polygons against each other
+ *   in depth order; slabs do the same for interpenetrating ones too). */
+
+static int max_levels(int aa)
+{
+    return aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : aa;
+}
+
+size_t ht__coverage_scratch_size(int64_t n_polygons, int aa)
+{
+    if (aa == 0) return 0;
+    const size_t n = (size_t)n_polygons, levels = (size_t)max_levels(aa);
+    return (HT_AA_MAX_LINES * sizeof(ht__line)
+            + (HT_AA_MAX_EVENTS + 2 + HT_AA_MAX_LINES) * sizeof(double)
+            + (n + 1) * (sizeof(double) + sizeof(int32_t))
+            + (levels + 2) * n * (sizeof(int32_t) + sizeof(uint8_t)) + 64 + 15) & ~(size_t)15;
+}
+
+void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, int aa)
+{
+    const size_t n = (size_t)n_polygons, levels = (size_t)max_levels(aa);
+    c->n_polygons = n_polygons;
+    c->aa = aa;
+    c->lines = (ht__line *)scratch;
+    c->max_lines = HT_AA_MAX_LINES;
+    c->events = (double *)(c->lines + HT_AA_MAX_LINES);
+    c->max_events = HT_AA_MAX_EVENTS;
+    c->ys = c->events + HT_AA_MAX_EVENTS + 2;
+    c->acc_area = c->ys + HT_AA_MAX_LINES;
+    c->acc_polygon = (int32_t *)(c->acc_area + n + 1);
+    c->cand = c->acc_polygon + n + 1;
+    c->stack = c->cand + n;
+    c->cand_surrounds = (uint8_t *)(c->stack + (levels + 1) * n);
+    c->stack_surrounds = c->cand_surrounds + n;
+    c->max_exact_candidates = HT_AA_MAX_EXACT_CANDIDATES;
+    c->n_acc = 0;
+    c->tests = 0;
+}
+
+static inline double key_at(const ht__coverage *c, int32_t k, double x, double y)
+{
+    const double *p = c->planes + 3 * (size_t)k;
+    return p[0] * x + p[1] * y + p[2];
+}
+
+static void add(ht__coverage *c, int32_t polygon, double area)
+{
+    for (int i = 0; i < c->n_acc; i++) {
+        if (c->acc_polygon[i] == polygon) {
+            c->acc_area[i] += area;
+            return;
+        }
+    }
+    c->acc_polygon[c->n_acc] = polygon;
+    c->acc_area[c->n_acc++] = area;
+}
+
+/* The polygon seen at (x, y) among the candidates (-1: none); `inside` says
+ * which are known to cover the point (surrounders), the rest are tested. */
+static int32_t seen_at(const ht__coverage *c, const int32_t *cand, const uint8_t *surrounds,
+                       int n, double x, double y)
+{
+    int32_t best = -1;
+    double best_key = INFINITY;
+    for (int i = 0; i < n; i++) {
+        const int32_t k = cand[i];
+        const double key = key_at(c, k, x, y);
+        if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
+        if (surrounds[i] || ht__winding(c->xy, c->offsets[k], c->offsets[k + 1], x, y) != 0) {
+            best = k;
+            best_key = key;
+        }
+    }
+    return best;
+}
+
+/* --- Samples ------------------------------------------------------------- */
+
+static void sample_square(ht__coverage *c, double x0, double y0, double size, double sample,
+                          const int32_t *cand, const uint8_t *surrounds, int n, int depth)
+{
+    const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size;
+    const double h = 0.5 * size - 0.5 * sample;  /* the square its samples span */
+    int32_t *sub = c->stack + (size_t)depth * c->n_polygons;
+    uint8_t *sub_s = c->stack_surrounds + (size_t)depth * c->n_polygons;
+    int m = 0, n_surround = 0;
+    for (int i = 0; i < n; i++) {
+        const int32_t k = cand[i];
+        int r = HT_SURROUNDING;
+        if (!surrounds[i]) {
+            double bb[4];
+            ht__bbox(c->xy, c->offsets[k], c->offsets[k + 1], bb);
+            r = ht__relation(c->xy, c->offsets[k], c->offsets[k + 1], bb, cx, cy, h);
+        }
+        if (r == HT_DISJOINT) continue;
+        sub[m] = k;
+        sub_s[m++] = r == HT_SURROUNDING;
+        n_surround += r == HT_SURROUNDING;
+    }
+    c->tests += n;
+    if (m == 0) {
+        add(c, -1, size * size);
+        return;
+    }
+    /* one surrounder in front of all the rest at the corners: it fills the square */
+    int32_t front = -1;
+    double front_key = INFINITY;
+    for (int i = 0; i < m; i++) {
+        if (!sub_s[i]) continue;
+        const double key = key_at(c, sub[i], cx, cy);
+        if (front < 0 || key < front_key || (key == front_key && sub[i] < front)) {
+            front = sub[i];
+            front_key = key;
+        }
+    }
+    if (front >= 0) {
+        int hides_all = 1;
+        const double *pf = c->planes + 3 * (size_t)front;
+        for (int i = 0; i < m && hides_all; i++) {
+            const int32_t q = sub[i];
+            if (q == front) continue;
+            const double *pq = c->planes + 3 * (size_t)q;
+            const double lowest = key_at(c, q, cx, cy) - key_at(c, front, cx, cy)
+                                - h * (fabs(pq[0] - pf[0]) + fabs(pq[1] - pf[1]));
+            hides_all = lowest > 0 || (lowest == 0 && front < q);
+        }
+        if (hides_all) {
+            add(c, front, size * size);
+            return;
+        }
+    }
+    if (size <= sample) {
+        add(c, seen_at(c, sub, sub_s, m, cx, cy), size * size);
+        return;
+    }
+    const double half = 0.5 * size;
+    for (int q = 0; q < 4; q++)
+        sample_square(c, x0 + (q & 1) * half, y0 + (q >> 1) * half, half, sample,
+                      sub, sub_s, m, depth + 1);
+}
+
+/* --- Exact --------------------------------------------------------------- */
+
+
+static int cmp_double(const void *p, const void *q)
+{
+    const double a = *(const double *)p, b = *(const double *)q;
+    return (a > b) - (a < b);
+}
+
+/* Returns 0 when the pixel holds more lines than the scratch has room for. */
+static int exact_pixel(ht__coverage *c, int32_t px, int32_t py,
+                       const int32_t *cand, const uint8_t *surrounds, int n)
+{
+    const double x0 = px, x1 = px + 1.0, y0 = py, y1 = py + 1.0;
+    ht__line *lines = c->lines;
+    double *events = c->events;
+    int n_lines = 0, n_events = 0;
+    const double cx = px + 0.5, cy = py + 0.5;
+
+    /* The pixel's top and bottom */
+    lines[n_lines++] = (ht__line){0, y0, x0, x1};
+    lines[n_lines++] = (ht__line){0, y1, x0, x1};
+    /* The candidates' edges that meet the pixel */
+    for (int i = 0; i < n; i++) {
+        if (surrounds[i]) continue;
+        const int32_t k = cand[i];
+        const int64_t b = c->offsets[k], e = c->offsets[k + 1];
+        double ax = c->xy[2 * (e - 1)], ay = c->xy[2 * (e - 1) + 1];
+        for (int64_t v = b; v < e; v++) {
+            const double bx = c->xy[2 * v], by = c->xy[2 * v + 1];
+            const double xl = fmin(ax, bx), xh = fmax(ax, bx);
+            const double yl = fmin(ay, by), yh = fmax(ay, by);
+            if (xh >= x0 && xl <= x1 && yh >= y0 && yl <= y1) {
+                const double ex = bx - ax, ey = by - ay;
+                /* the pixel's corners are not all on one side of the edge */
+                if (fabs(ex * (cy - ay) - ey * (cx - ax)) <= (0.5 + HT_SQUARE_MARGIN) * (fabs(ex) + fabs(ey))) {
+                    if (xl > x0 && xl < x1 && n_events < c->max_events) events[n_events++] = xl;
+                    if (xh > x0 && xh < x1 && n_events < c->max_events) events[n_events++] = xh;
+                    if (ex != 0) {  /* a vertical edge only bounds slabs */
+                        if (n_lines >= c->max_lines) return 0;
+                        const double slope = ey / ex;
+                        lines[n_lines++] = (ht__line){slope, ay - slope * ax, xl, xh};
+                    } else if (ax > x0 && ax < x1 && n_events < c->max_events) {
+                        events[n_events++] = ax;
+                    }
+                }
+            }
+            ax = bx;
+            ay = by;
+        }
+    }
+    /* Lines where two candidates' planes cross inside the pixel */
+    for (int i = 0; i < n; i++) {
+        for (int j = i + 1; j < n; j++) {
+            const double *pi = c->planes + 3 * (size_t)cand[i], *pj = c->planes + 3 * (size_t)cand[j];
+            const double da = pj[0] - pi[0], db = pj[1] - pi[1], dc = pj[2] - pi[2];
+            const double mid = da * cx + db * cy + dc, reach = 0.5 * (fabs(da) + fabs(db));
+            if (!(fabs(mid) <= reach) || (da == 0 && db == 0)) continue;
+            if (db != 0) {
+                if (n_lines >= c->max_lines) return 0;
+                lines[n_lines++] = (ht__line){-da / db, -dc / db, x0, x1};
+            } else {
+                const double x = -dc / da;
+                if (x > x0 && x < x1 && n_events < c->max_events) events[n_events++] = x;
+            }
+        }
+    }
+    /* Every crossing of two lines inside the pixel */
+    for (int i = 0; i < n_lines; i++) {
+        for (int j = i + 1; j < n_lines; j++) {
+            const double da = lines[i].a - lines[j].a;
+            if (da == 0) continue;
+            const double x = (lines[j].b - lines[i].b) / da;
+            if (x > x0 && x < x1) {
+                if (n_events >= c->max_events) return 0;
+                events[n_events++] = x;
+            }
+        }
+    }
+    events[n_events++] = x0;
+    events[n_events++] = x1;
+    qsort(events, (size_t)n_events, sizeof(double), cmp_double);
+
+    double *ys = c->ys;
+    for (int e = 0; e + 1 < n_events; e++) {
+        const double xa = events[e], xb = events[e + 1];
+        if (!(xb > xa)) continue;
+        const double xm = 0.5 * (xa + xb);
+        int n_ys = 0;
+        for (int i = 0; i < n_lines; i++) {
+            if (!(lines[i].x_lo < xm && xm < lines[i].x_hi) && i >= 2) continue;
+            const double y = lines[i].a * xm + lines[i].b;
+            if (y >= y0 && y <= y1) ys[n_ys++] = y;
+        }
+        qsort(ys, (size_t)n_ys, sizeof(double), cmp_double);
+        for (int i = 0; i + 1 < n_ys; i++) {
+            const double height = ys[i + 1] - ys[i];
+            if (!(height > 0)) continue;
+            const int32_t k = seen_at(c, cand, surrounds, n, xm, 0.5 * (ys[i] + ys[i + 1]));
+            add(c, k, (xb - xa) * height);
+        }
+    }
+    return 1;
+}
+
+int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
+                       const int32_t *cand, const uint8_t *surrounds, int n)
+{
+    c->n_acc = 0;
+    if (c->aa == HT_AA_EXACT && n <= c->max_exact_candidates
+        && exact_pixel(c, px, py, cand, surrounds, n))
+        return 1;
+    c->n_acc = 0;
+    const int levels = c->aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : c->aa;
+    const double sample = ldexp(1.0, -levels);
+    sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+    return c->aa != HT_AA_EXACT;  /* 0: exact fell back to samples */
+}

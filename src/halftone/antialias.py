@@ -1,0 +1,27 @@
+"""Anti-aliased pixels: each a weighted sum of the polygons seen in it.
+
+The kernel gives every pixel that is still complex at pixel size (it holds
+an edge or a line of intersection) a list of fragments: each polygon seen in
+it, with the share of its area where it is seen (``--aa N``: counted on
+2^N x 2^N sub-squares; ``--aa exact``: exactly).  Every other pixel lies
+wholly inside what one square shows, and keeps its value, shaded once.  An
+anti-aliased pixel's value is the sum over its fragments of the share times
+that polygon's shading function at the pixel's centre.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def composite(image: np.ndarray, fragments: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Replace the fragments' pixels of ``image`` ((h, w) or (h, w, c)) by their
+    weighted sums; ``values`` (n, c) is each fragment's polygon's value there."""
+    height, width = image.shape[:2]
+    flat = image.reshape(height * width, -1)
+    pixels = fragments["y"].astype(np.int64) * width + fragments["x"]
+    weighted = values * fragments["weight"][:, None]
+    touched = np.unique(pixels)
+    flat[touched] = 0.0
+    np.add.at(flat, pixels, weighted)  # a fixed order: same bits on every run
+    flat[touched] = np.clip(flat[touched], 0.0, 1.0)
+    return image
