@@ -196,8 +196,8 @@ def test_objects_must_be_a_list():
 # --- The paper's other input forms ---------------------------------------------------
 
 def test_start_point_with_increments():
-    s = parse_scene({"polygons": [{"start": [1, 2, 3], "increments": [[1, 0, 0], [0, 1, 0], [-1, 0, 0.5]]}]})
-    assert triangles(s) == [[[1, 2, 3], [2, 2, 3], [2, 3, 3], [1, 3, 3.5]]]
+    s = parse_scene({"polygons": [{"start": [1, 2, 3], "increments": [[1, 0, 0], [0, 1, 0.5], [-1, 0, 0]]}]})
+    assert triangles(s) == [[[1, 2, 3], [2, 2, 3], [2, 3, 3.5], [1, 3, 3.5]]]  # planar (tilted)
 
 
 def test_increments_back_to_the_start_close_the_path():

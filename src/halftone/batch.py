@@ -25,7 +25,7 @@ from typing import Callable, Iterable, Iterator, Optional
 import numpy as np
 
 from halftone.errors import HalftoneError
-from halftone.image import encode_picture, write_atomic
+from halftone.image import encode_picture, encode_png, write_atomic
 from halftone.render import RenderOptions, render
 from halftone.scene import Scene, load_scene
 
@@ -46,6 +46,7 @@ class Job:
     output: Optional[str]            # PNG path; "-" is standard output
     ids: Optional[str] = None
     stats: Optional[str] = None
+    mosaic: Optional[str] = None
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,7 @@ class Rendered:
     png: bytes
     ids: Optional[bytes]
     stats: dict
+    mosaic: Optional[bytes] = None   # the display file's squares over the picture (--mosaic)
 
 
 @dataclass(frozen=True)
@@ -67,7 +69,7 @@ class Failure:
 
 
 def render_scene(scene: Scene, options: RenderOptions, want_ids: bool = False,
-                 parse_s: float = 0.0) -> Rendered:
+                 parse_s: float = 0.0, want_mosaic: bool = False) -> Rendered:
     """Render a parsed scene and encode its PNG (and ids map); raises as render does."""
     result = render(scene, options)
     t = time.perf_counter()
@@ -77,10 +79,15 @@ def render_scene(scene: Scene, options: RenderOptions, want_ids: bool = False,
         buffer = io.BytesIO()
         np.save(buffer, result.ids)
         ids = buffer.getvalue()
+    mosaic = None
+    if want_mosaic:
+        from halftone.mosaic import mosaic_picture
+
+        mosaic = encode_png(mosaic_picture(result.display_file, result.image))
     encode_s = time.perf_counter() - t
     stats = dict(result.stats)
     stats["time_s"] = {"parse": parse_s, **stats["time_s"], "encode": encode_s}
-    return Rendered(png=png, ids=ids, stats=stats)
+    return Rendered(png=png, ids=ids, stats=stats, mosaic=mosaic)
 
 
 def _failure(e: BaseException) -> Failure:
@@ -90,10 +97,10 @@ def _failure(e: BaseException) -> Failure:
 
 
 def render_parsed(scene: Scene, options: RenderOptions, want_ids: bool = False,
-                  parse_s: float = 0.0):
+                  parse_s: float = 0.0, want_mosaic: bool = False):
     """``render_scene`` that returns a Failure instead of raising: what a Dask worker runs."""
     try:
-        return render_scene(scene, options, want_ids, parse_s)
+        return render_scene(scene, options, want_ids, parse_s, want_mosaic)
     except Exception as e:
         return _failure(e)
 
@@ -112,7 +119,7 @@ def read_scene(path: str, stdin_text: Optional[str] = None):
 
 
 def render_file(path: str, options: RenderOptions, want_ids: bool = False,
-                stdin_text: Optional[str] = None):
+                stdin_text: Optional[str] = None, want_mosaic: bool = False):
     """Read, render and encode one scene file: Rendered or Failure (never raises).
 
     What a local worker process runs.
@@ -120,7 +127,7 @@ def render_file(path: str, options: RenderOptions, want_ids: bool = False,
     scene, parse_s = read_scene(path, stdin_text)
     if isinstance(scene, Failure):
         return scene
-    return render_parsed(scene, options, want_ids, parse_s)
+    return render_parsed(scene, options, want_ids, parse_s, want_mosaic)
 
 
 def write_outputs(job: Job, rendered: Rendered, stdout=None, stderr=None) -> Optional[Failure]:
@@ -143,6 +150,10 @@ def write_outputs(job: Job, rendered: Rendered, stdout=None, stderr=None) -> Opt
             return failure
     if job.output:
         failure = write(job.output, rendered.png, "image")
+        if failure:
+            return failure
+    if job.mosaic and rendered.mosaic is not None:
+        failure = write(job.mosaic, rendered.mosaic, "mosaic")
         if failure:
             return failure
     if job.stats:

@@ -91,11 +91,14 @@ def main():
               help="Anti-aliasing: pixels still holding an edge are subdivided N (0-8) levels "
                    "more and given the area-weighted average, or their exact visible areas "
                    "(exact). Pixels inside one polygon are shaded once.")
+@click.option("--mosaic", "mosaic_path", type=click.Path(dir_okay=False),
+              help="Also write the subdivision's squares drawn over the picture (as the paper's "
+                   "Figures 1a and 1b); one scene only.")
 @click.option("--threads", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Threads for one render's subdivision (tiles, or rows for scanline); "
                    "the picture is the same for any number.")
 def render_command(scenes, output, ids_path, width, height, stats_path, manifest, jobs, keep_going,
-                   mode, falloff, highlight, bit_depth, scheduler, method, aa, threads):
+                   mode, falloff, highlight, bit_depth, scheduler, method, aa, mosaic_path, threads):
     """Render SCENES (JSON scene files, '-' for standard input) to PNG.
 
     One scene and -o FILE.png (or -o -) renders it there; with -o DIR/ every
@@ -131,8 +134,10 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
     if single:
         if len(scene_list) > 1:
             raise BadInput(f"-o -: {len(scene_list)} scenes cannot all go to standard output; give a folder")
-        _render_one(scene_list[0], output, ids_path, stats_path, options)
+        _render_one(scene_list[0], output, ids_path, stats_path, options, mosaic_path)
         return
+    if mosaic_path:
+        raise BadInput("--mosaic takes one scene")
 
     try:
         if scheduler and not batch.is_folder(output) and len(scene_list) == 1:
@@ -147,16 +152,16 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
     sys.exit(result.exit_code)
 
 
-def _render_one(scene, output, ids_path, stats_path, options):
+def _render_one(scene, output, ids_path, stats_path, options, mosaic_path=None):
     """One scene to one PNG file (or standard output)."""
     from halftone import batch
 
     if ids_path == "-":
         raise BadInput("--ids -: the ids map needs a file")
-    out = batch.render_file(scene, options, want_ids=bool(ids_path))
+    out = batch.render_file(scene, options, want_ids=bool(ids_path), want_mosaic=bool(mosaic_path))
     if isinstance(out, batch.Failure):
         _fail(out)
-    job = batch.Job(scene=scene, output=output, ids=ids_path, stats=stats_path)
+    job = batch.Job(scene=scene, output=output, ids=ids_path, stats=stats_path, mosaic=mosaic_path)
     failure = batch.write_outputs(job, out, stdout=getattr(sys.stdout, "buffer", sys.stdout),
                                   stderr=sys.stderr)
     if failure:

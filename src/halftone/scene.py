@@ -206,9 +206,7 @@ class _Checker:
     def point(self, value, path: str) -> np.ndarray:
         if not isinstance(value, list) or len(value) != 3 or not all(map(_is_number, value)):
             self.fail(path, f"expected 3 finite numbers, got {_describe_list(value)}")
-        point = np.array(value, dtype=np.float64)
-        self.coordinates(point, path)
-        return point
+        return np.array(value, dtype=np.float64)
 
     def coordinates(self, array: np.ndarray, path: str):
         """Refuse coordinates whose squares would overflow (HALFTONE_MAX_COORDINATE)."""
@@ -282,6 +280,10 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
     background = check.color(top.get("background", 0), "background")
     camera = _parse_camera(check, top.get("camera", {}))
     lights = _parse_lights(check, top.get("lights"), camera)
+    for i, light in enumerate(lights):
+        for name in ("position", "direction"):
+            if getattr(light, name, None) is not None:
+                check.coordinates(np.asarray(getattr(light, name)), f"lights[{i}].{name}")
     material = _parse_material(check, top.get("material", {}))
     vertices, offsets, colors = _parse_polygons(check, top.get("polygons", []))
     _check_planar(check, vertices, offsets)
@@ -299,6 +301,7 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
             if len(vertices) + len(o_vertices) > limits.max_vertices:
                 check.fail("objects", f"the scene has {len(vertices) + len(o_vertices)} vertices, over the "
                                       f"limit of {limits.max_vertices} ({variable('max_vertices')})")
+            check.coordinates(o_vertices, "objects")
             vertices = np.concatenate([vertices, o_vertices])
             colors = np.concatenate([colors, o_colors])
             material_index.append(o_index)
@@ -319,6 +322,8 @@ def _parse_camera(check: _Checker, value) -> Camera:
     eye = check.point(cam.get("eye", [0, 0, 5]), "camera.eye")
     target = check.point(cam.get("target", [0, 0, 0]), "camera.target")
     up = check.point(cam.get("up", [0, 1, 0]), "camera.up")
+    for name, point in (("eye", eye), ("target", target), ("up", up)):
+        check.coordinates(point, f"camera.{name}")
     projection = cam.get("projection", "perspective")
     if projection not in ("perspective", "orthographic"):
         check.fail("camera.projection", f'expected "perspective" or "orthographic", got {_kind(projection)}')

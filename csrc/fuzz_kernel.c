@@ -1,0 +1,303 @@
+/* fuzz_kernel.c - feeds the kernel random and adversarial arrays; built with sanitizers.
+ *
+ * LLVMFuzzerTestOneInput() turns a byte string into one call of each public
+ * entry point: polygons (NaN, infinities, huge and tiny values, zero-area and
+ * degenerate outlines, vertex coordinates on pixel centres and square
+ * boundaries, wrong offsets), options (every method, device, aa and thread
+ * setting, and out-of-range ones), scratch and output sizes (exact, one
+ * short), then ht_scan on what came back and on a hand-made display file, and
+ * ht_classify and ht_winding with any polygon number.  The kernel must return
+ * a status, never crash, hang or read out of bounds (every buffer is a
+ * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
+ * and an HT_OK display file must scan to ids in -1 .. n_polygons - 1.
+ *
+ * With clang: clang -fsanitize=fuzzer,address,undefined -DHT_LIBFUZZER ...
+ * (libFuzzer provides main).  Otherwise main() below runs a bounded number
+ * of inputs from a seeded generator, libFuzzer-style flags:
+ *   fuzz_kernel [-runs=N] [-max_total_time=SECONDS] [-seed=N]
+ * and prints the count of executions.  `make fuzz` builds and runs it.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "halftone.h"
+
+#define MAX_POLYGONS 24
+#define MAX_VERTICES 24
+#define MAX_SIDE 96
+
+/* Reading the input: bytes run out as zeros. */
+typedef struct reader {
+    const uint8_t *data;
+    size_t size, at;
+} reader;
+
+static uint64_t take(reader *r, int bytes)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < bytes; i++) v |= (uint64_t)(r->at < r->size ? r->data[r->at++] : 0) << (8 * i);
+    return v;
+}
+
+static double take_double(reader *r, int32_t side)
+{
+    static const double special[] = {
+        0.0, -0.0, 0.5, 1.0, -1.0, 1e-300, 4.9e-324, 2.2250738585072014e-308, 1e-12,
+        1e12, 1e150, -1e150, 1e300, -1e300, 1.7976931348623157e308, -1.7976931348623157e308,
+        INFINITY, -INFINITY, NAN, 16777216.0, 2147483648.0, -2147483649.0, 9.2e18};
+    const uint8_t mode = (uint8_t)take(r, 1);
+    switch (mode % 8) {
+    case 0: {  /* raw bits: NaNs, infinities, subnormals, anything */
+        const uint64_t bits = take(r, 8);
+        double d;
+        memcpy(&d, &bits, sizeof d);
+        return d;
+    }
+    case 1:
+        return special[take(r, 1) % (sizeof special / sizeof special[0])];
+    case 2:  /* on a square boundary or pixel centre, or just off one */
+        return (double)(int32_t)(take(r, 2) % (uint32_t)(3 * side + 1)) - side
+             + 0.5 * (double)(take(r, 1) % 2) + (take(r, 1) % 4 == 0 ? 1e-9 : 0.0);
+    case 3:  /* a power of two */
+        return ldexp(1.0, (int)(take(r, 1) % 16));
+    default: /* somewhere around the image */
+        return ((double)take(r, 4) / 4294967296.0) * 3.0 * side - side;
+    }
+}
+
+static void *xmalloc(size_t n)
+{
+    void *p = malloc(n ? n : 1);
+    if (!p) {
+        fprintf(stderr, "fuzz_kernel: out of memory\n");
+        abort();
+    }
+    return p;
+}
+
+static void fail(const char *what)
+{
+    fprintf(stderr, "fuzz_kernel: %s\n", what);
+    abort();
+}
+
+/* Scan a display file the kernel wrote and check the ids it gives. */
+static void scan_and_check(const ht_display_file *d, int32_t width, int32_t height, int64_t n_polygons)
+{
+    const size_t size = ht_scan_scratch_size(d->n_entries + d->n_segments, width, height);
+    if (size == 0) fail("ht_scan_scratch_size refused a display file ht_subdivide wrote");
+    void *scratch = xmalloc(size);
+    int32_t *ids = xmalloc((size_t)width * height * sizeof *ids);
+    const int status = ht_scan(d, width, height, scratch, size, ids);
+    if (status != HT_OK) fail("a display file ht_subdivide wrote does not scan");
+    for (int64_t i = 0; i < (int64_t)width * height; i++)
+        if (ids[i] < -1 || ids[i] >= n_polygons) fail("an id out of range");
+    /* One byte short of scratch must be refused, not overrun. */
+    if (size > 1 && ht_scan(d, width, height, scratch, size - 1, ids) != HT_ERR_SCRATCH)
+        fail("ht_scan took too little scratch");
+    free(ids);
+    free(scratch);
+}
+
+/* A display file made up from the input: the scanner must refuse or tile it. */
+static void scan_made_up(reader *r)
+{
+    const int32_t width = 1 + (int32_t)(take(r, 1) % 32), height = 1 + (int32_t)(take(r, 1) % 32);
+    ht_display_file d;
+    memset(&d, 0, sizeof d);
+    d.n_entries = d.entries_capacity = (int64_t)(take(r, 1) % 16);
+    d.n_segments = d.segments_capacity = (int64_t)(take(r, 1) % 8);
+    d.entries = xmalloc((size_t)d.n_entries * sizeof *d.entries);
+    d.segments = xmalloc((size_t)d.n_segments * sizeof *d.segments);
+    for (int64_t i = 0; i < d.n_entries; i++) {
+        ht_entry *e = &d.entries[i];
+        e->x = (int32_t)take(r, 1) - 8;
+        e->y = (int32_t)take(r, 1) - 8;
+        e->w = (int32_t)(take(r, 1) % 40) - 2;
+        e->h = (int32_t)(take(r, 1) % 40) - 2;
+        e->polygon = (int32_t)take(r, 4);
+        if (take(r, 1) % 4 == 0) { e->x = 0; e->y = 0; e->w = width; e->h = height; }
+    }
+    for (int64_t i = 0; i < d.n_segments; i++) {
+        ht_segment *g = &d.segments[i];
+        g->x_first = take_double(r, width);
+        g->dx_dy = take_double(r, width);
+        g->x = (int32_t)take(r, 1) - 8;
+        g->y = (int32_t)take(r, 1) - 8;
+        g->w = (int32_t)(take(r, 1) % 40) - 2;
+        g->h = (int32_t)(take(r, 1) % 40) - 2;
+        g->left = (int32_t)take(r, 4);
+        g->right = (int32_t)take(r, 4);
+        if (take(r, 1) % 4 == 0) { g->x = 0; g->y = 0; g->w = width; g->h = height; }
+    }
+    const size_t size = ht_scan_scratch_size(d.n_entries + d.n_segments, width, height);
+    void *scratch = xmalloc(size);
+    int32_t *ids = xmalloc((size_t)width * height * sizeof *ids);
+    const int status = ht_scan(&d, width, height, scratch, size, ids);
+    if (status != HT_OK && status != HT_ERR_TILING) fail("ht_scan: unexpected status on a made-up file");
+    free(ids);
+    free(scratch);
+    free(d.entries);
+    free(d.segments);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    reader r = {data, size, 0};
+
+    /* Options, some out of range */
+    ht_options options;
+    ht_default_options(&options);
+    const uint8_t shape = (uint8_t)take(&r, 1);
+    options.width = 1 + (int32_t)(take(&r, 1) % MAX_SIDE);
+    options.height = 1 + (int32_t)(take(&r, 1) % MAX_SIDE);
+    if (shape % 16 == 0) options.width = (int32_t)take(&r, 4);   /* anything: 0, negative, 2^31-1 */
+    if (shape % 16 == 1) options.height = -(int32_t)(take(&r, 1));
+    if (shape % 16 == 2) options.width = 1 << 24;                /* the largest allowed: sizes only */
+    if (shape % 16 == 3) options.width = (1 << 24) + 1;
+    const uint8_t o = (uint8_t)take(&r, 1), aa = (uint8_t)take(&r, 1);
+    options.method = o % 8 < 6 ? o % 3 : (int32_t)(o % 7) - 3;  /* 0 1 2, and -3 .. 3 */
+    options.shelve_hidden = (o >> 3) & 1;
+    options.one_edge_tags = (o >> 4) & 1;
+    options.three_part_list = (o >> 5) & 1;
+    options.aa = aa % 4 != 0 ? 0 : (aa >> 2) % 12 == 11 ? HT_AA_EXACT : (int32_t)((aa >> 2) % 12) - 1;
+    options.threads = 1 + (int32_t)(take(&r, 1) % 4);
+    if (o >> 6 == 3) options.threads = (int32_t)take(&r, 1) % 80 - 8;
+
+    /* Polygons: consistent offsets, or wrong ones */
+    const int64_t n = (int64_t)(take(&r, 1) % (MAX_POLYGONS + 1));
+    int64_t *offsets = xmalloc((size_t)(n + 1) * sizeof *offsets);
+    offsets[0] = 0;
+    for (int64_t k = 0; k < n; k++) {
+        const uint8_t c = (uint8_t)take(&r, 1);
+        offsets[k + 1] = offsets[k] + (c % 16 == 0 ? (int64_t)(c >> 4) % 3 : 3 + (int64_t)(c % MAX_VERTICES));
+    }
+    const int64_t nv = offsets[n];
+    const uint8_t corrupt = (uint8_t)take(&r, 1);
+    if (n > 0 && corrupt % 8 == 0) {  /* out-of-range indices */
+        const int64_t k = (int64_t)(take(&r, 1) % (uint64_t)(n + 1));
+        switch ((corrupt >> 3) % 5) {
+        case 0: offsets[k] = -offsets[k] - 1; break;
+        case 1: offsets[k] += (int64_t)take(&r, 4); break;
+        case 2: offsets[k] = INT64_MAX; break;
+        case 3: offsets[k] = INT64_MIN; break;
+        default: offsets[k] = nv + 1; break;
+        }
+    }
+    double *xy = xmalloc((size_t)nv * 2 * sizeof *xy);
+    double *planes = xmalloc((size_t)n * 3 * sizeof *planes);
+    const uint8_t style = (uint8_t)take(&r, 1);
+    const int32_t side = options.width > 0 && options.width <= MAX_SIDE ? options.width : MAX_SIDE;
+    for (int64_t i = 0; i < nv; i++) {
+        if (style % 4 == 0 && i > 0 && take(&r, 1) % 3 == 0) {  /* repeated and collinear points */
+            xy[2 * i] = xy[2 * i - 2] + (take(&r, 1) % 2) * (xy[2 * i - 2] - (i > 1 ? xy[2 * i - 4] : 0));
+            xy[2 * i + 1] = xy[2 * i - 1];
+            continue;
+        }
+        xy[2 * i] = take_double(&r, side);
+        xy[2 * i + 1] = take_double(&r, side);
+    }
+    for (int64_t i = 0; i < 3 * n; i++) {
+        planes[i] = style % 8 == 1 ? 0.0 : take_double(&r, side) * (i % 3 == 2 ? 1.0 : 1e-3);
+        if (style % 8 == 2 && i % 3 == 2) planes[i] = 1.0;  /* all coplanar: ties everywhere */
+    }
+    ht_polygons polygons = {n, nv, xy, offsets, planes};
+
+    /* Queries on single polygons, any number */
+    for (int q = 0; q < 3; q++) {
+        const int64_t k = (int64_t)(take(&r, 1) % (uint64_t)(n + 3)) - 1;
+        const double x = take_double(&r, side), y = take_double(&r, side), s = take_double(&r, side);
+        const int rel = ht_classify(&polygons, k, x, y, s);
+        if (rel < -1 || rel > HT_SURROUNDING) fail("ht_classify: relation out of range");
+        (void)ht_winding(&polygons, k, x, y);
+    }
+
+    /* The subdivision */
+    const size_t scratch_size = ht_subdivide_scratch_size(&polygons, &options);
+    const int64_t capacity = ht_display_file_capacity(&options);
+    const int small = options.width > 0 && options.height > 0
+                   && (int64_t)options.width * options.height <= (int64_t)MAX_SIDE * MAX_SIDE;
+    if (scratch_size > 0 && capacity > 0 && small) {
+        const int short_scratch = take(&r, 1) % 16 == 0;
+        const uint8_t room = (uint8_t)take(&r, 1);
+        const int64_t cap = room % 8 == 0 ? (int64_t)(room >> 3) : capacity;  /* sometimes too little */
+        void *scratch = xmalloc(scratch_size);
+        ht_display_file out;
+        memset(&out, 0, sizeof out);
+        out.entries = xmalloc((size_t)cap * sizeof *out.entries);
+        out.entries_capacity = cap;
+        out.segments = xmalloc((size_t)cap * sizeof *out.segments);
+        out.segments_capacity = cap;
+        const int64_t fragments = options.aa != 0 ? 4 * cap : 0;
+        out.fragments = xmalloc((size_t)fragments * sizeof *out.fragments);
+        out.fragments_capacity = fragments;
+        ht_stats stats;
+        const int status = ht_subdivide(&polygons, &options, scratch,
+                                        short_scratch ? scratch_size - 1 : scratch_size, &out, &stats);
+        if (short_scratch && status == HT_OK) fail("ht_subdivide took too little scratch");
+        if (status < HT_OK || status > HT_ERR_TILING) fail("ht_subdivide: status out of range");
+        if (status == HT_OK) {
+            if (out.n_entries < 0 || out.n_entries > cap || out.n_segments < 0 || out.n_segments > cap
+                || out.n_fragments < 0 || out.n_fragments > fragments)
+                fail("ht_subdivide: counts beyond the capacities");
+            scan_and_check(&out, options.width, options.height, n);
+        }
+        free(out.entries);
+        free(out.segments);
+        free(out.fragments);
+        free(scratch);
+    }
+
+    scan_made_up(&r);
+    free(planes);
+    free(xy);
+    free(offsets);
+    return 0;
+}
+
+#ifndef HT_LIBFUZZER
+/* splitmix64: the driver's own seeded generator. */
+static uint64_t next(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+int main(int argc, char **argv)
+{
+    long long runs = 100000;
+    double seconds = 0;
+    unsigned long long seed = 1;
+    for (int i = 1; i < argc; i++) {
+        if (!strncmp(argv[i], "-runs=", 6)) runs = atoll(argv[i] + 6);
+        else if (!strncmp(argv[i], "-max_total_time=", 16)) seconds = atof(argv[i] + 16);
+        else if (!strncmp(argv[i], "-seed=", 6)) seed = strtoull(argv[i] + 6, NULL, 10);
+        else {
+            fprintf(stderr, "usage: %s [-runs=N] [-max_total_time=SECONDS] [-seed=N]\n", argv[0]);
+            return 2;
+        }
+    }
+    uint64_t state = seed;
+    uint8_t buffer[4096];
+    const clock_t start = clock();
+    long long done = 0;
+    for (; done < runs; done++) {
+        if (seconds > 0 && done % 64 == 0 && (double)(clock() - start) / CLOCKS_PER_SEC > seconds) break;
+        size_t size = (size_t)(next(&state) % sizeof buffer);
+        if (done % 7 == 0) size = (size_t)(next(&state) % 64);  /* short inputs: bytes run out */
+        for (size_t i = 0; i < size; i += 8) {
+            const uint64_t v = next(&state);
+            memcpy(buffer + i, &v, size - i < 8 ? size - i : 8);
+        }
+        LLVMFuzzerTestOneInput(buffer, size);
+    }
+    printf("fuzz_kernel: %lld executions (seed %llu), no crash, no sanitizer report\n", done, seed);
+    return 0;
+}
+#endif
