@@ -36,7 +36,7 @@ counts the pixels clamped.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
@@ -212,7 +212,3 @@ def _kind(value) -> str:
     from halftone.scene import _kind as kind  # scene.py imports this module
 
     return kind(value)
-
-
-def material_fields() -> list:
-    return [f.name for f in fields(Material)]
