@@ -42,7 +42,7 @@ static int polygon_in_range(const ht_polygons *p, int64_t k)
 {
     if (!p || !p->xy || !p->offsets || k < 0 || k >= p->n_polygons) return 0;
     const int64_t b = p->offsets[k], e = p->offsets[k + 1];
-    return b >= 0 && e <= p->n_vertices && e - b >= 3;
+    return b >= 0 && e <= p->n_vertices && e >= 3 && b <= e - 3;  /* e - b could overflow */
 }
 
 int ht_classify(const ht_polygons *polygons, int64_t k, double x0, double y0, double size)

@@ -79,9 +79,12 @@ static void *xmalloc(size_t n)
     return p;
 }
 
+/* What the current input asked for, printed with a failure. */
+static char context[256];
+
 static void fail(const char *what)
 {
-    fprintf(stderr, "fuzz_kernel: %s\n", what);
+    fprintf(stderr, "fuzz_kernel: %s (%s)\n", what, context);
     abort();
 }
 
@@ -93,7 +96,18 @@ static void scan_and_check(const ht_display_file *d, int32_t width, int32_t heig
     void *scratch = xmalloc(size);
     int32_t *ids = xmalloc((size_t)width * height * sizeof *ids);
     const int status = ht_scan(d, width, height, scratch, size, ids);
-    if (status != HT_OK) fail("a display file ht_subdivide wrote does not scan");
+    if (status != HT_OK) {
+        snprintf(context + strlen(context), sizeof context - strlen(context), "; ht_scan status %d, %lld squares, "
+                 "%lld segments", status, (long long)d->n_entries, (long long)d->n_segments);
+        for (int64_t i = 0; i < d->n_entries && i < 8; i++)
+            fprintf(stderr, "square %d %d %d %d: %d\n", d->entries[i].x, d->entries[i].y, d->entries[i].w,
+                    d->entries[i].h, d->entries[i].polygon);
+        for (int64_t i = 0; i < d->n_segments && i < 8; i++)
+            fprintf(stderr, "segment %d %d %d %d: x_first %.17g dx_dy %.17g left %d right %d\n", d->segments[i].x,
+                    d->segments[i].y, d->segments[i].w, d->segments[i].h, d->segments[i].x_first,
+                    d->segments[i].dx_dy, d->segments[i].left, d->segments[i].right);
+        fail("a display file ht_subdivide wrote does not scan");
+    }
     for (int64_t i = 0; i < (int64_t)width * height; i++)
         if (ids[i] < -1 || ids[i] >= n_polygons) fail("an id out of range");
     /* One byte short of scratch must be refused, not overrun. */
@@ -236,6 +250,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         out.fragments = xmalloc((size_t)fragments * sizeof *out.fragments);
         out.fragments_capacity = fragments;
         ht_stats stats;
+        snprintf(context, sizeof context, "%dx%d, method %d, aa %d, threads %d, shelve %d, tags %d, "
+                 "three parts %d, %lld polygons, %lld vertices, capacity %lld", options.width, options.height,
+                 options.method, options.aa, options.threads, options.shelve_hidden, options.one_edge_tags,
+                 options.three_part_list, (long long)n, (long long)nv, (long long)cap);
         const int status = ht_subdivide(&polygons, &options, scratch,
                                         short_scratch ? scratch_size - 1 : scratch_size, &out, &stats);
         if (short_scratch && status == HT_OK) fail("ht_subdivide took too little scratch");

@@ -59,6 +59,7 @@ typedef struct ht_polygons {
     const double *xy;        /* [n_vertices][2] */
     const int64_t *offsets;  /* [n_polygons + 1], offsets[0] == 0 */
     const double *planes;    /* [n_polygons][3] */
+    const uint8_t *translucent; /* [n_polygons] or NULL: 1 where others show through */
 } ht_polygons;
 
 /* The paper's decision procedures: when is a square simple enough? */
@@ -144,6 +145,13 @@ typedef struct ht_display_file {
     ht_fragment *fragments;      /* may be NULL with capacity 0 (but with aa)    */
     int64_t fragments_capacity;  /* too small: HT_ERR_CAPACITY, call again larger */
     int64_t n_fragments;
+    /* With translucent polygons: layer_counts[i] (parallel to entries) is
+     * how many of `layers` entry i has, in order: its polygons front to back
+     * down to the first opaque one, or -1; 0 where its polygon is opaque.  */
+    int32_t *layer_counts;       /* [entries_capacity], or NULL without translucency */
+    int32_t *layers;
+    int64_t layers_capacity;     /* too small: HT_ERR_CAPACITY, call again larger */
+    int64_t n_layers;
 } ht_display_file;
 
 /* What one subdivision did. Level 0 is the root square. */

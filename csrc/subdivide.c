@@ -50,6 +50,7 @@ typedef struct subdivision {
     int32_t width, height;
     int method, shelve_hidden, one_edge_tags, three_part_list;
     int aa;                   /* ht_options.aa */
+    const uint8_t *translucent; /* [n] or NULL: 1 for a polygon others show through */
     double inset;             /* from a square's side to its outermost samples */
     ht__coverage cov;         /* anti-aliasing scratch of this context */
     ht_display_file *out;
@@ -266,6 +267,7 @@ static void emit_rect(subdivision *s, int32_t x, int32_t y, int32_t w, int32_t h
         s->status = HT_ERR_CAPACITY;
         return;
     }
+    if (out->layer_counts) out->layer_counts[out->n_entries] = 0;
     ht_entry *e = &out->entries[out->n_entries++];
     e->x = x;
     e->y = y;
@@ -361,6 +363,7 @@ static void line_fragments(subdivision *s, int32_t x0, int32_t y0, int32_t size,
             hi = floor(fmax(xa, xb));
             if (lo < x0) lo = x0;
             if (hi > x0 + w - 1) hi = x0 + w - 1;
+            if (!(lo <= hi)) continue;  /* the line misses the row (or is NaN): no int conversion */
         }
         for (int32_t j = (int32_t)lo; j <= (int32_t)hi; j++) {
             const double share = positive_share(s, j, i, px, py, dx, dy);
@@ -515,6 +518,13 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
 {
     enum { MAX_SET = 24 };
     if (n_visible_surrounders > 1) return 0;
+    if (s->translucent) {  /* translucent polygons are resolved as squares, in layers */
+        if (front >= 0 && s->translucent[front]) return 0;
+        for (int i = 0; i < n_visible_surrounders; i++)
+            if (s->translucent[visible_surrounders[i]]) return 0;
+        for (int64_t i = p_lo; i < p_seen; i++)
+            if (s->translucent[s->list[i].k]) return 0;
+    }
     int32_t pos_set[MAX_SET], neg_set[MAX_SET];
     int n_pos = 0, n_neg = 0;
     halves hv;
@@ -566,6 +576,10 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
         dx = bx - ax;
         dy = by - ay;
     }
+    /* The scanner follows the line by its x on each row: that must be a finite
+     * number (an edge with a subnormal dy overflows it); else subdivide. */
+    if (dy != 0 && !(isfinite(dx / dy) && isfinite(lx + dx * ((y0 + 0.5) - ly) / dy)))
+        return 0;
     split_square(&hv, cx, cy, h, lx, ly, dx, dy);
 
     /* Intersecting polygons with exactly that edge cover one side each (or
@@ -618,6 +632,111 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
 
 static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
                      int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi, int64_t shelved);
+
+/* --- Transparency ----------------------------------------------------------
+ * A translucent polygon hides nothing, so only an opaque surrounder can be a
+ * square's front one.  A square is simple in layers when what may be seen in
+ * it is translucent surrounders in one front-to-back order over all of it
+ * (each hidden behind the one before, the planes extended), in front of the
+ * opaque front surrounder (or of nothing); at pixel size, the order at the
+ * centre.  Such a record's layers are its polygons front to back, ending
+ * with the first opaque one or -1 (background). */
+
+static void emit_layers(subdivision *s, int32_t x0, int32_t y0, int32_t size,
+                        const int32_t *layers, int32_t n)
+{
+    ht_display_file *out = s->out;
+    if (out->n_layers + n > out->layers_capacity) {
+        s->status = HT_ERR_CAPACITY;
+        return;
+    }
+    emit(s, x0, y0, size, layers[0]);
+    if (s->status != HT_OK) return;
+    out->layer_counts[out->n_entries - 1] = n;
+    memcpy(out->layers + out->n_layers, layers, (size_t)n * sizeof(int32_t));
+    out->n_layers += n;
+}
+
+static int layered_square(subdivision *s, int32_t x0, int32_t y0, int32_t size,
+                          double cx, double cy, double h, int32_t front,
+                          const int32_t *visible, int n_visible)
+{
+    int32_t order[9];
+    double keys[9];
+    int n = 0;
+    for (int i = 0; i < n_visible; i++) {
+        const int32_t k = visible[i];
+        if (!s->translucent[k]) return 0;
+        const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+        int j = n++;
+        while (j > 0 && (keys[j - 1] > key || (keys[j - 1] == key && order[j - 1] > k))) {
+            order[j] = order[j - 1];
+            keys[j] = keys[j - 1];
+            j--;
+        }
+        order[j] = k;
+        keys[j] = key;
+    }
+    for (int i = 0; i + 1 < n; i++)
+        if (!hidden_behind(s->planes + 3 * (size_t)order[i], order[i],
+                           s->planes + 3 * (size_t)order[i + 1], order[i + 1], cx, cy, h))
+            return 0;
+    if (front >= 0 && !hidden_behind(s->planes + 3 * (size_t)order[n - 1], order[n - 1],
+                                     s->planes + 3 * (size_t)front, front, cx, cy, h))
+        return 0;
+    order[n++] = front;  /* the opaque one behind, or -1 */
+    emit_layers(s, x0, y0, size, order, n);
+    return 1;
+}
+
+/* At pixel size with translucent polygons: all that cover the centre, front
+ * to back, down to the first opaque one (a selection, not a sort: usually
+ * only a few layers are taken). */
+static void pixel_layers(subdivision *s, int32_t x0, int32_t y0,
+                         int64_t s_lo, int64_t top, int64_t p_lo, int64_t p_end)
+{
+    const double cx = x0 + 0.5, cy = y0 + 0.5;
+    /* The crossing edges are only read by the square that wrote them: free
+     * at pixel size, so they hold the candidates here. */
+    int32_t *cand = (int32_t *)s->crossing;
+    int64_t m = 0;
+    for (int64_t i = s_lo; i < top; i++) cand[m++] = s->surround[i];
+    for (int64_t i = p_lo; i < p_end; i++) {
+        const int32_t k = s->list[i].k;
+        if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) cand[m++] = k;
+    }
+    int32_t layers[64];
+    int32_t n = 0;
+    for (;;) {
+        int64_t best = -1;
+        double best_key = INFINITY;
+        for (int64_t i = 0; i < m; i++) {
+            if (cand[i] < 0) continue;
+            const double key = depth_key(s->planes + 3 * (size_t)cand[i], cx, cy);
+            if (best < 0 || key < best_key || (key == best_key && cand[i] < cand[best])) {
+                best = i;
+                best_key = key;
+            }
+        }
+        if (best < 0) {
+            layers[n++] = -1;
+            break;
+        }
+        const int32_t k = cand[best];
+        cand[best] = -1;
+        layers[n++] = k;
+        if (!s->translucent[k]) break;
+        if (n == 63) {  /* deeper than anyone can see through: the background */
+            layers[n++] = -1;
+            break;
+        }
+    }
+    if (n == 1 || (n >= 1 && layers[0] >= 0 && !s->translucent[layers[0]])) {
+        emit(s, x0, y0, 1, layers[0]);  /* opaque in front, or nothing */
+        return;
+    }
+    emit_layers(s, x0, y0, 1, layers, n);
+}
 
 static void antialias(subdivision *s, int32_t x0, int32_t y0,
                       int64_t s_lo, int64_t top, int64_t p_lo, int64_t p_seen)
@@ -714,6 +833,10 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
      * classified against the centre itself, so every surrounder covers it and
      * only polygons with an edge through it need their winding number.  (With
      * anti-aliasing the pixel may still be simple over its samples: below.) */
+    if (size == 1 && s->aa == 0 && s->translucent) {
+        pixel_layers(s, x0, y0, s_lo, top, p_lo, p_end);
+        return;
+    }
     if (size == 1 && s->aa == 0) {
         int32_t best = -1;
         double best_key = INFINITY;
@@ -744,19 +867,30 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     enum { MAX_VISIBLE = 8 };
     int32_t visible[MAX_VISIBLE];      /* surrounders not hidden, but the front one */
     int n_visible = 0;
+    int64_t n_surround_visible = 0;
     if (top > s_lo) {
         /* The only candidate is the surrounder nearest at the centre: one in
-         * front at all four corners is also in front at their mean. */
-        front = surround[s_lo];
-        double front_key = depth_key(s->planes + 3 * (size_t)front, cx, cy);
-        for (int64_t i = s_lo + 1; i < top; i++) {
+         * front at all four corners is also in front at their mean.  Only an
+         * opaque polygon hides what is behind it. */
+        double front_key = INFINITY;
+        for (int64_t i = s_lo; i < top; i++) {
             const int32_t k = surround[i];
+            if (s->translucent && s->translucent[k]) continue;
             const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (key < front_key || (key == front_key && k < front)) {
+            if (front < 0 || key < front_key || (key == front_key && k < front)) {
                 front = k;
                 front_key = key;
             }
         }
+    }
+    if (front < 0 && top > s_lo) {
+        /* translucent surrounders only: nothing is hidden */
+        for (int64_t i = s_lo; i < top; i++) {
+            if (n_visible < MAX_VISIBLE) visible[n_visible] = surround[i];
+            n_visible++;
+        }
+        n_surround_visible = top - s_lo;
+    } else if (front >= 0) {
         const double *pf = s->planes + 3 * (size_t)front;
 
         /* Part 2 polygons hidden behind it go to the end of part 2 */
@@ -771,7 +905,6 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
             }
         }
         /* ... and the surrounders hidden behind it */
-        int64_t n_surround_visible = 0;
         for (int64_t i = s_lo; i < top; i++) {
             const int32_t k = surround[i];
             if (k == front) continue;
@@ -813,6 +946,12 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         }
     }
 
+    /* Translucent surrounders in one order over the whole square, in front
+     * of the opaque one (or of nothing): the square is simple, in layers */
+    if (s->translucent && p_seen == p_lo && n_surround_visible > 0 && n_visible <= MAX_VISIBLE
+        && layered_square(s, x0, y0, size, cx, cy, h, front, visible, n_visible))
+        return;
+
     /* The edge method: one line through the square is simple enough too */
     if (s->method == HT_METHOD_EDGE && n_visible <= MAX_VISIBLE
         && one_line(s, x0, y0, size, cx, cy, h, front, visible, n_visible, p_lo, p_seen))
@@ -846,7 +985,7 @@ int ht__check_polygons(const ht_polygons *polygons)
     if (n > 0 && polygons->offsets[0] != 0) return HT_ERR_OFFSETS;
     for (int64_t k = 0; k < n; k++) {
         const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
-        if (e - b < 3 || e > polygons->n_vertices) return HT_ERR_OFFSETS;
+        if (e > polygons->n_vertices || e < 3 || b > e - 3) return HT_ERR_OFFSETS;  /* e - b could overflow */
     }
     const int64_t nv = n > 0 ? polygons->offsets[n] : 0;
     for (int64_t i = 0; i < 2 * nv; i++)
@@ -1034,6 +1173,7 @@ static void run_job(tiles *t, job *j, char *scratch)
     }
     memcpy(s.surround, j->surround, (size_t)j->n_surround * sizeof(int32_t));
     ht_display_file region;
+    memset(&region, 0, sizeof region);  /* no layers: translucency runs on one thread */
     region.entries = t->final_out->entries + j->offset;
     region.entries_capacity = j->capacity;
     region.n_entries = 0;
@@ -1165,6 +1305,7 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     out->n_entries = 0;
     out->n_segments = 0;
     out->n_fragments = 0;
+    out->n_layers = 0;
     const int64_t n = polygons->n_polygons;
     /* Check the arrays before trusting any index in them */
     const int checked = ht__check_polygons(polygons);
@@ -1181,7 +1322,8 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     int32_t root;
     const int32_t levels = root_levels(options->width, options->height, &root);
     stats->levels = levels;
-    const int32_t threads = effective_threads(options);
+    /* Layer records are not split among threads: one thread with translucency */
+    const int32_t threads = polygons->translucent ? 1 : effective_threads(options);
     const int frontier = frontier_for(threads, levels);
 
     subdivision s;
@@ -1190,6 +1332,14 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.offsets = polygons->offsets;
     s.planes = polygons->planes;
     s.n = n;
+    s.translucent = polygons->translucent;
+    if (s.translucent) {
+        int any = 0;
+        for (int64_t k = 0; k < n && !any; k++) any = s.translucent[k] != 0;
+        if (!any) s.translucent = NULL;  /* all opaque: the plain procedures */
+    }
+    if (s.translucent && (!out->layer_counts || out->layers_capacity < 1 || options->aa != 0))
+        return HT_ERR_ARGUMENT;
     s.aa = options->aa;
     /* Samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares,
      * or (exact) everywhere: how far in from a square's sides they lie. */

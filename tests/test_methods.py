@@ -56,8 +56,8 @@ def test_threads_give_the_same_display_file(method, threads):
     scene = parse_scene(d)
     view = make_view(scene.camera, 200, 150)
     screen = project_polygons(scene.vertices, scene.offsets, view)
-    e1, g1, f1, s1 = kernel.subdivide(screen.kernel, 200, 150, method=method)
-    e2, g2, f2, s2 = kernel.subdivide(screen.kernel, 200, 150, method=method, threads=threads)
+    e1, g1, f1, s1, _ = kernel.subdivide(screen.kernel, 200, 150, method=method)
+    e2, g2, f2, s2, _ = kernel.subdivide(screen.kernel, 200, 150, method=method, threads=threads)
     assert np.array_equal(e1, e2) and g1.tobytes() == g2.tobytes()
     assert s1.squares_per_level == s2.squares_per_level
     assert s1.counts == s2.counts

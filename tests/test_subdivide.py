@@ -10,7 +10,7 @@ BIG = [(-100, -100), (1000, -100), (1000, 1000), (-100, 1000)]
 
 
 def run(polys, width, height, method="quad", **devices):
-    entries, segments, _, stats = kernel.subdivide(polys, width, height, method=method,
+    entries, segments, _, stats, _ = kernel.subdivide(polys, width, height, method=method,
                                                 devices=kernel.Devices(**devices))
     return entries, stats, kernel.scan(entries, width, height, segments)
 

@@ -197,3 +197,40 @@ def test_translucent_polygons_without_a_layer_table_are_refused_not_ignored():
     # lines mode ignores opacity: no table needed.
     assert translucent_polygons(scene, screen, "lines") is None
     shade(scene, screen, ids, mode="lines")
+
+
+def _near_an_edge():
+    """Pixels whose centre is within a pixel of a rectangle's outline, where the
+    renderer and the reference may take a different side."""
+    mask = np.zeros((H, W), dtype=bool)
+    step = 2 * SCALE / W
+    for row in range(H):
+        for col in range(W):
+            x, y = pixel_world(row, col)
+            for (x0, x1, y0, y1, *_), _, _ in PLANES:
+                near_x = min(abs(x - x0), abs(x - x1)) < step and y0 - step < y < y1 + step
+                near_y = min(abs(y - y0), abs(y - y1)) < step and x0 - step < x < x1 + step
+                mask[row, col] |= near_x or near_y
+    return mask
+
+
+@pytest.mark.parametrize("method", ["quad", "edge"])
+def test_render_end_to_end_with_the_kernel_layers(method):
+    from halftone.render import RenderOptions
+
+    layers = reference_layers()
+    expect = reference_picture(layers)
+    result = render(parse_scene(scene_data()), RenderOptions(method=method))
+    edges = _near_an_edge()
+    # The crossing line of red and blue is inside the picture: pixels there are
+    # ambiguous too; compare where the reference stack is the same as its neighbours'.
+    stacks = np.array([[hash(tuple(layers[r, c])) for c in range(W)] for r in range(H)])
+    uniform = np.ones((H, W), dtype=bool)
+    uniform[1:-1, 1:-1] = ((stacks[1:-1, 1:-1] == stacks[:-2, 1:-1]) & (stacks[1:-1, 1:-1] == stacks[2:, 1:-1])
+                           & (stacks[1:-1, 1:-1] == stacks[1:-1, :-2]) & (stacks[1:-1, 1:-1] == stacks[1:-1, 2:]))
+    check = uniform & ~edges
+    assert check.sum() > 0.6 * H * W
+    assert np.allclose(result.image[check], expect[check], atol=1e-9)
+    # The kernel resolved large translucent regions as squares, not only pixels.
+    entries = result.display_file.entries
+    assert (entries[:, 2] >= 4).sum() > 0

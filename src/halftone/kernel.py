@@ -7,10 +7,12 @@ output memory is allocated here, as the header's ``*_size()`` functions ask.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 from halftone._kernel import ffi, lib
+from halftone.composite import LayerTable
 from halftone.errors import KernelError
 
 #: numpy view of ``ht_entry``: one display file record per row.
@@ -115,17 +117,44 @@ class SubdivisionStats:
     counts: dict          # the ht_stats counters named in _STAT_FIELDS
 
 
+class Subdivision(NamedTuple):
+    """What ht_subdivide wrote: the display file in arrays, and its stats."""
+
+    entries: np.ndarray      # int32 (n, 5) squares
+    segments: np.ndarray     # SEGMENT_DTYPE (m,)
+    fragments: np.ndarray    # FRAGMENT_DTYPE (f,)
+    stats: "SubdivisionStats"
+    layers: Optional[LayerTable] = None   # with translucent polygons
+
+
 def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "quad",
-              devices: Devices = Devices(), threads: int = 1, aa=0):
-    """Run the subdivision; return (entries, segments, fragments, stats).
+              devices: Devices = Devices(), threads: int = 1, aa=0,
+              translucent: Optional[np.ndarray] = None) -> Subdivision:
+    """Run the subdivision: entries, segments, fragments, stats (and layers).
 
     entries: int32 (n, 5) squares; segments: SEGMENT_DTYPE (m,), squares split
     by a line (edge method); fragments: FRAGMENT_DTYPE (f,), the shares of
     anti-aliased pixels (``aa``: 0..8 levels below pixel size, or "exact").
     ``threads`` > 1 runs tiles (rows for "scanline") in parallel, with the GIL
-    released; the display file is the same record for record.
+    released; the display file is the same record for record.  ``translucent``
+    (bool (n,)) marks polygons others show through: each square record whose
+    polygon is translucent then gets its layers (composite.LayerTable); one
+    thread, no anti-aliasing, methods quad and edge.
     """
     c = _CPolygons(polygons)
+    if translucent is not None:
+        flags = np.ascontiguousarray(translucent, dtype=np.uint8)
+        if flags.shape != (polygons.n_polygons,):
+            raise ValueError(f"translucent: expected shape ({polygons.n_polygons},), got {flags.shape}")
+        if not flags.any():
+            translucent = None
+        elif method == "scanline":
+            raise ValueError("translucent polygons need --method quad or edge")
+        elif aa not in (0, "0"):
+            raise ValueError("--aa does not work with translucent polygons yet")
+        else:
+            c.translucent = flags
+            c.struct.translucent = ffi.from_buffer("uint8_t[]", flags)
     options = ffi.new("ht_options *")
     lib.ht_default_options(options)
     options.width = width
@@ -152,6 +181,8 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     segments = np.empty(capacity if method == "edge" else 0, dtype=SEGMENT_DTYPE)
     # Fragments: a few per anti-aliased pixel; on overflow, again with more room.
     fragments = np.empty(4 * capacity if options.aa else 0, dtype=FRAGMENT_DTYPE)
+    layer_counts = np.empty(capacity if translucent is not None else 0, dtype=np.int32)
+    layers = np.empty(4 * capacity if translucent is not None else 0, dtype=np.int32)
     while True:
         out = ffi.new("ht_display_file *")
         out.entries = ffi.from_buffer("ht_entry[]", entries)
@@ -160,11 +191,16 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
         out.segments_capacity = len(segments)
         out.fragments = ffi.from_buffer("ht_fragment[]", fragments) if len(fragments) else ffi.NULL
         out.fragments_capacity = len(fragments)
+        out.layer_counts = ffi.from_buffer("int32_t[]", layer_counts) if len(layer_counts) else ffi.NULL
+        out.layers = ffi.from_buffer("int32_t[]", layers) if len(layers) else ffi.NULL
+        out.layers_capacity = len(layers)
         stats = ffi.new("ht_stats *")
         status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size, out, stats)
-        if status == lib.HT_ERR_CAPACITY and options.aa and out.n_fragments >= 0 \
-                and len(fragments) < 64 * capacity:
+        if status == lib.HT_ERR_CAPACITY and options.aa and len(fragments) < 64 * capacity:
             fragments = np.empty(2 * len(fragments), dtype=FRAGMENT_DTYPE)
+            continue
+        if status == lib.HT_ERR_CAPACITY and len(layers) and len(layers) < 256 * capacity:
+            layers = np.empty(2 * len(layers), dtype=np.int32)
             continue
         break
     _check("ht_subdivide", status)
@@ -174,9 +210,14 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
         polygons_per_level=[int(stats.polygons_per_level[i]) for i in range(levels)],
         counts={name: int(getattr(stats, name)) for name in _STAT_FIELDS},
     )
+    table = None
+    if translucent is not None:
+        offsets = np.zeros(out.n_entries + 1, dtype=np.int64)
+        np.cumsum(layer_counts[: out.n_entries], out=offsets[1:])
+        table = LayerTable(offsets=offsets, polygons=layers[: out.n_layers].copy())
     # Views: the untouched tails were never paged in.
-    return (entries[: out.n_entries], segments[: out.n_segments], fragments[: out.n_fragments],
-            result)
+    return Subdivision(entries[: out.n_entries], segments[: out.n_segments],
+                       fragments[: out.n_fragments], result, table)
 
 
 def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = None) -> np.ndarray:

@@ -17,7 +17,7 @@ from halftone.display_file import DisplayFile
 from halftone.limits import current_limits
 from halftone.scene import Scene
 from halftone.antialias import composite
-from halftone.shading import point_values, shade
+from halftone.shading import point_values, shade, translucent_polygons
 
 #: The decision procedure used unless asked otherwise: the one that wins the
 #: benchmark on most scenes (README, "The three decision procedures").
@@ -72,9 +72,10 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times["geometry"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    entries, segments, fragments, sub = kernel.subdivide(
+    translucent = translucent_polygons(scene, screen, options.mode)
+    entries, segments, fragments, sub, layers = kernel.subdivide(
         screen.kernel, width, height, method=options.method, devices=options.devices,
-        threads=options.threads, aa=options.aa)
+        threads=options.threads, aa=options.aa, translucent=translucent)
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -84,7 +85,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     t = time.perf_counter()
     shading_stats = {}
     image = shade(scene, screen, kernel_ids, mode=options.mode, falloff=options.falloff,
-                  highlight=options.highlight, stats=shading_stats)
+                  highlight=options.highlight, stats=shading_stats,
+                  entries=entries if layers is not None else None, layers=layers)
     if len(fragments):
         pixels = fragments["y"].astype(np.int64) * width + fragments["x"]
         values = point_values(scene, screen, pixels, fragments["polygon"], width, mode=options.mode,
