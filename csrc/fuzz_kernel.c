@@ -43,7 +43,8 @@ static uint64_t take(reader *r, int bytes)
     return v;
 }
 
-static double take_double(reader *r, int32_t side)
+/* A coordinate or coefficient; `hostile`: NaN and infinities too. */
+static double take_double(reader *r, int32_t side, int hostile)
 {
     static const double special[] = {
         0.0, -0.0, 0.5, 1.0, -1.0, 1e-300, 4.9e-324, 2.2250738585072014e-308, 1e-12,
@@ -55,10 +56,12 @@ static double take_double(reader *r, int32_t side)
         const uint64_t bits = take(r, 8);
         double d;
         memcpy(&d, &bits, sizeof d);
-        return d;
+        return hostile || isfinite(d) ? d : 0.25;
     }
-    case 1:
-        return special[take(r, 1) % (sizeof special / sizeof special[0])];
+    case 1: {
+        const double d = special[take(r, 1) % (sizeof special / sizeof special[0])];
+        return hostile || isfinite(d) ? d : -0.75;
+    }
     case 2:  /* on a square boundary or pixel centre, or just off one */
         return (double)(int32_t)(take(r, 2) % (uint32_t)(3 * side + 1)) - side
              + 0.5 * (double)(take(r, 1) % 2) + (take(r, 1) % 4 == 0 ? 1e-9 : 0.0);
@@ -81,6 +84,8 @@ static void *xmalloc(size_t n)
 
 /* What the current input asked for, printed with a failure. */
 static char context[256];
+/* Statuses ht_subdivide returned, for the closing line. */
+static long long statuses[HT_ERR_TILING + 1];
 
 static void fail(const char *what)
 {
@@ -138,8 +143,8 @@ static void scan_made_up(reader *r)
     }
     for (int64_t i = 0; i < d.n_segments; i++) {
         ht_segment *g = &d.segments[i];
-        g->x_first = take_double(r, width);
-        g->dx_dy = take_double(r, width);
+        g->x_first = take_double(r, width, 1);
+        g->dx_dy = take_double(r, width, 1);
         g->x = (int32_t)take(r, 1) - 8;
         g->y = (int32_t)take(r, 1) - 8;
         g->w = (int32_t)(take(r, 1) % 40) - 2;
@@ -183,16 +188,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (o >> 6 == 3) options.threads = (int32_t)take(&r, 1) % 80 - 8;
 
     /* Polygons: consistent offsets, or wrong ones */
+    const uint8_t mood = (uint8_t)take(&r, 1);
+    const int hostile = mood % 4 == 0;       /* NaN and infinities among the numbers */
+    const int short_polygons = mood % 8 == 1;  /* polygons of 0 .. 2 vertices */
     const int64_t n = (int64_t)(take(&r, 1) % (MAX_POLYGONS + 1));
     int64_t *offsets = xmalloc((size_t)(n + 1) * sizeof *offsets);
     offsets[0] = 0;
     for (int64_t k = 0; k < n; k++) {
         const uint8_t c = (uint8_t)take(&r, 1);
-        offsets[k + 1] = offsets[k] + (c % 16 == 0 ? (int64_t)(c >> 4) % 3 : 3 + (int64_t)(c % MAX_VERTICES));
+        offsets[k + 1] = offsets[k] + (short_polygons && c % 4 == 0 ? (int64_t)(c >> 4) % 3
+                                                                     : 3 + (int64_t)(c % MAX_VERTICES));
     }
     const int64_t nv = offsets[n];
     const uint8_t corrupt = (uint8_t)take(&r, 1);
-    if (n > 0 && corrupt % 8 == 0) {  /* out-of-range indices */
+    if (n > 0 && corrupt % 16 == 0) {  /* out-of-range indices */
         const int64_t k = (int64_t)(take(&r, 1) % (uint64_t)(n + 1));
         switch ((corrupt >> 3) % 5) {
         case 0: offsets[k] = -offsets[k] - 1; break;
@@ -212,11 +221,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             xy[2 * i + 1] = xy[2 * i - 1];
             continue;
         }
-        xy[2 * i] = take_double(&r, side);
-        xy[2 * i + 1] = take_double(&r, side);
+        xy[2 * i] = take_double(&r, side, hostile);
+        xy[2 * i + 1] = take_double(&r, side, hostile);
     }
     for (int64_t i = 0; i < 3 * n; i++) {
-        planes[i] = style % 8 == 1 ? 0.0 : take_double(&r, side) * (i % 3 == 2 ? 1.0 : 1e-3);
+        planes[i] = style % 8 == 1 ? 0.0 : take_double(&r, side, hostile) * (i % 3 == 2 ? 1.0 : 1e-3);
         if (style % 8 == 2 && i % 3 == 2) planes[i] = 1.0;  /* all coplanar: ties everywhere */
     }
     ht_polygons polygons = {n, nv, xy, offsets, planes};
@@ -224,7 +233,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     /* Queries on single polygons, any number */
     for (int q = 0; q < 3; q++) {
         const int64_t k = (int64_t)(take(&r, 1) % (uint64_t)(n + 3)) - 1;
-        const double x = take_double(&r, side), y = take_double(&r, side), s = take_double(&r, side);
+        const double x = take_double(&r, side, hostile), y = take_double(&r, side, hostile), s = take_double(&r, side, hostile);
         const int rel = ht_classify(&polygons, k, x, y, s);
         if (rel < -1 || rel > HT_SURROUNDING) fail("ht_classify: relation out of range");
         (void)ht_winding(&polygons, k, x, y);
@@ -258,6 +267,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                                         short_scratch ? scratch_size - 1 : scratch_size, &out, &stats);
         if (short_scratch && status == HT_OK) fail("ht_subdivide took too little scratch");
         if (status < HT_OK || status > HT_ERR_TILING) fail("ht_subdivide: status out of range");
+        statuses[status]++;
         if (status == HT_OK) {
             if (out.n_entries < 0 || out.n_entries > cap || out.n_segments < 0 || out.n_segments > cap
                 || out.n_fragments < 0 || out.n_fragments > fragments)
@@ -315,7 +325,9 @@ int main(int argc, char **argv)
         }
         LLVMFuzzerTestOneInput(buffer, size);
     }
-    printf("fuzz_kernel: %lld executions (seed %llu), no crash, no sanitizer report\n", done, seed);
+    printf("fuzz_kernel: %lld executions (seed %llu), no crash, no sanitizer report; ht_subdivide:", done, seed);
+    for (int i = 0; i <= HT_ERR_TILING; i++) printf(" %s %lld%s", i == HT_OK ? "ok" : ht_strerror(i), statuses[i],
+                                                   i < HT_ERR_TILING ? "," : "\n");
     return 0;
 }
 #endif

@@ -20,6 +20,17 @@ Scenes:
 ``mesh_1k``     closed bumpy torus, 1 000 triangles.
 ``mesh_10k``    closed bumpy torus, 10 000 triangles.
 ``mesh_100k``   closed bumpy torus, 100 000 triangles.
+``interpenetrating``  16 large triangles through a common centre, each
+                tilted differently, so every pair cuts through the other:
+                many lines of intersection, few polygons.
+``slivers``     48 long thin wedges (from about 1/20 of a pixel to a few
+                pixels wide at 160x120) crossing each other in depth over
+                a back plate: the aliasing worst case.
+
+``mesh_<N>`` (e.g. ``mesh_3k``, ``mesh_30000``) is the same torus with about
+N triangles (:func:`mesh_n`); :func:`scene` resolves such names as well as the
+ones in ``SCENES``.  :func:`flat_colors` gives every polygon of a scene its own
+8-bit colour (the anti-aliasing benchmark's flat-colour scenes).
 
 The torus is tilted towards the camera so the near part of the tube hides
 part of the far part and the hole, and the bumps hide each other near the
@@ -29,7 +40,8 @@ silhouette: real self-occlusion, not a flat grid.
 from __future__ import annotations
 
 import math
-from typing import Callable, Dict
+import re
+from typing import Callable, Dict, Sequence
 
 import numpy as np
 
@@ -39,7 +51,14 @@ __all__ = [
     "mesh_1k",
     "mesh_10k",
     "mesh_100k",
+    "interpenetrating",
+    "slivers",
+    "mesh_n",
     "torus_mesh",
+    "scene",
+    "known",
+    "flat_colors",
+    "distinct_colors",
     "suite",
     "SCENES",
 ]
@@ -174,6 +193,76 @@ def torus_mesh(nu: int, nv: int, major: float = 1.0, minor: float = 0.42,
     return tris
 
 
+def interpenetrating(width: int = 512, height: int = 512) -> dict:
+    """16 large triangles through (about) one centre, each turned its own way.
+
+    The orientations follow fixed irrational-looking steps, so no two are
+    parallel and every pair crosses along a segment: the picture is mostly
+    lines of intersection, the case where pixel-centre sampling and
+    painter-style renderers go wrong.
+    """
+    n = 16
+    k = np.arange(n, dtype=float)
+    ax = (k * 47.0) % 160.0 - 80.0
+    ay = (k * 73.0) % 160.0 - 80.0
+    az = (k * 137.508) % 360.0
+    size = 2.5 + 0.4 * np.cos(k * 1.7)
+    # an equilateral triangle of circumradius 1 in the z = 0 plane
+    base = np.array([[math.cos(a), math.sin(a), 0.0]
+                     for a in (math.pi / 2, math.pi / 2 + 2 * math.pi / 3,
+                               math.pi / 2 + 4 * math.pi / 3)])
+    polys = []
+    for i in range(n):
+        ctr = 0.25 * np.array([math.cos(i * 2.4), math.sin(i * 2.4),
+                               math.cos(i * 1.3)])
+        polys.append((base * size[i]) @ _rot(ax[i], ay[i], az[i]).T + ctr)
+    hue = k / n
+    colors = np.stack([0.5 + 0.45 * np.cos(2 * np.pi * (hue + s))
+                       for s in (0.0, 1 / 3, 2 / 3)], axis=1)
+    camera = {"eye": [0.0, 0.0, 6.5], "target": [0.0, 0.0, 0.0],
+              "up": [0.0, 1.0, 0.0], "fov": 45}
+    return _scene(width, height, camera, np.array(polys), colors)
+
+
+def slivers(width: int = 512, height: int = 512) -> dict:
+    """48 long thin wedges over a back plate.
+
+    Each wedge runs most of the way across the frame, from a base of width
+    ``w`` to a point; the widths go from about 0.002 to 0.15 world units
+    (the frame is about 5.4 units high, so at 160x120 about 1/20 of a pixel
+    to a few pixels).  The wedges lean in depth, alternately, so they cross
+    each other in front and behind; the plate (polygon 0) sits behind all.
+    """
+    n = 48
+    # turned a little, so that no edge is parallel to the pixel rows
+    plate = (np.array([[-3.4, -2.6, 0.0], [3.4, -2.6, 0.0],
+                       [3.4, 2.6, 0.0], [-3.4, 2.6, 0.0]])
+             @ _rot(8.0, -6.0, 7.0).T + np.array([0.0, 0.0, -1.2]))[None]
+    k = np.arange(n, dtype=float)
+    theta = k * (math.pi * (3.0 - math.sqrt(5.0)))      # golden angle
+    d = np.stack([np.cos(theta), np.sin(theta), np.zeros(n)], axis=1)
+    nrm = np.stack([-np.sin(theta), np.cos(theta), np.zeros(n)], axis=1)
+    off = (((k * 0.618034) % 1.0) - 0.5)[:, None] * 2.0 * nrm
+    half = (1.6 + 0.8 * ((k * 0.381966) % 1.0))[:, None]
+    w = (0.002 * (75.0 ** ((k % 12) / 11.0)))[:, None]    # 0.002 .. 0.15
+    lean = np.where(k % 2 == 0, 0.45, -0.45)[:, None]
+    ez = np.array([0.0, 0.0, 1.0])
+    p0 = off + half * d + 0.5 * w * nrm + lean * ez
+    p1 = off + half * d - 0.5 * w * nrm + lean * ez
+    p2 = off - half * d - lean * ez
+    tris = np.stack([p0, p1, p2], axis=1)
+    camera = {"eye": [0.0, 0.0, 6.5], "target": [0.0, 0.0, 0.0],
+              "up": [0.0, 1.0, 0.0], "fov": 45}
+    # two lists of different vertex counts: build the polygons by hand
+    plate_scene = _scene(width, height, camera, plate, [(0.35, 0.35, 0.4)])
+    wedge_cols = np.stack([0.55 + 0.4 * np.cos(k * 0.9),
+                           0.55 + 0.4 * np.cos(k * 0.9 + 2.1),
+                           0.55 + 0.4 * np.cos(k * 0.9 + 4.2)], axis=1)
+    wedges = _scene(width, height, camera, tris, wedge_cols)
+    plate_scene["polygons"].extend(wedges["polygons"])
+    return plate_scene
+
+
 _MESH_CAMERA = {"eye": [0.0, 0.0, 3.7], "target": [0.0, 0.0, 0.0],
                 "up": [0.0, 1.0, 0.0], "fov": 45}
 
@@ -197,6 +286,15 @@ def mesh_100k(width: int = 512, height: int = 512) -> dict:
     return _mesh(width, height, 250, 200)
 
 
+def mesh_n(n: int, width: int = 512, height: int = 512) -> dict:
+    """The bumpy torus with about ``n`` triangles (exactly ``2*nu*nv``,
+    ``nu/nv`` about 1.25 as for ``mesh_1k`` and ``mesh_100k``)."""
+    n = max(18, int(n))
+    nv = max(3, int(round(math.sqrt(n / 2.5))))
+    nu = max(3, int(round(n / (2.0 * nv))))
+    return _mesh(width, height, nu, nv)
+
+
 SCENES: Dict[str, Callable[[int, int], dict]] = {
     "few_large": few_large,
     "cubes": cubes,
@@ -204,6 +302,73 @@ SCENES: Dict[str, Callable[[int, int], dict]] = {
     "mesh_10k": mesh_10k,
     "mesh_100k": mesh_100k,
 }
+
+#: Generators that are not part of the core suite (``suite()``, the core
+#: benchmark) but are used by the anti-aliasing benchmark.
+EXTRA_SCENES: Dict[str, Callable[[int, int], dict]] = {
+    "interpenetrating": interpenetrating,
+    "slivers": slivers,
+}
+
+_MESH_NAME = re.compile(r"^mesh_(\d+)(k?)$")
+
+
+def scene(name: str, width: int = 512, height: int = 512) -> dict:
+    """The scene called ``name``: one of ``SCENES`` or ``EXTRA_SCENES``, or
+    ``mesh_<N>`` / ``mesh_<N>k``, the torus with about N (thousand)
+    triangles.  Raises KeyError for an unknown name."""
+    gen = SCENES.get(name) or EXTRA_SCENES.get(name)
+    if gen is not None:
+        return gen(width, height)
+    m = _MESH_NAME.match(name)
+    if m:
+        return mesh_n(int(m.group(1)) * (1000 if m.group(2) else 1),
+                      width, height)
+    raise KeyError(name)
+
+
+def known(name: str) -> bool:
+    """Whether :func:`scene` knows ``name``."""
+    return (name in SCENES or name in EXTRA_SCENES
+            or _MESH_NAME.match(name) is not None)
+
+
+def distinct_colors(n: int, avoid: Sequence[float] = (0.0, 0.0, 0.0)
+                    ) -> np.ndarray:
+    """``n`` different 8-bit colours (multiples of 1/255), as (n, 3) floats.
+
+    Colour i is the 24-bit code ``(i * 0x9E3779B1 + 0x5BD1E9) mod 2**24``
+    (an odd multiplier: one-to-one for i < 2**24), split into bytes, so
+    neighbouring indices get unrelated colours.  The colour ``avoid`` (the
+    background) is never given: a polygon that would get it gets another
+    unused code.  Being on the 8-bit grid, the colours survive an 8-bit
+    renderer's output exactly.
+    """
+    if n > (1 << 24) - 1:
+        raise ValueError("at most 2**24 - 1 distinct 8-bit colours")
+    i = np.arange(n, dtype=np.int64)
+    code = (i * 0x9E3779B1 + 0x5BD1E9) & 0xFFFFFF
+    a = np.round(np.asarray(avoid, dtype=float) * 255).astype(np.int64)
+    bad = (a[0] << 16) | (a[1] << 8) | a[2]
+    hit = np.flatnonzero(code == bad)
+    if hit.size:
+        used = set(code.tolist())
+        spare = next(c for c in range(1 << 24) if c not in used)
+        code[hit] = spare
+    rgb = np.stack([(code >> 16) & 255, (code >> 8) & 255, code & 255],
+                   axis=1)
+    return rgb / 255.0
+
+
+def flat_colors(scene_dict: dict, background=(0.0, 0.0, 0.0)) -> dict:
+    """A copy of a scene in which every polygon has its own colour
+    (:func:`distinct_colors`) and the background is ``background``."""
+    out = dict(scene_dict)
+    polys = scene_dict.get("polygons", [])
+    cols = distinct_colors(len(polys), background).tolist()
+    out["polygons"] = [dict(p, color=c) for p, c in zip(polys, cols)]
+    out["background"] = [float(v) for v in background]
+    return out
 
 
 def suite(width: int = 512, height: int = 512) -> Dict[str, dict]:

@@ -16,6 +16,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from halftone._fast_json import FastPolygons, decode_scene
 from halftone.errors import SceneError
 from halftone.limits import Limits, current_limits, non_planar, variable
 from halftone.objects import PAPER_FORM_KEYS, paper_form_vertices, parse_objects
@@ -121,23 +122,12 @@ def _reject_constant(name: str):
     raise ValueError(f"{name} is not a number JSON allows")
 
 
-def load_json(path: str, text: Optional[str] = None) -> Any:
+def load_json(path: str, text: Optional[str] = None, raw: Optional[bytes] = None) -> Any:
     """The JSON value of a scene file (``-`` or given text: as named), or SceneError."""
     source = path
     if text is None:
-        try:
-            size = os.path.getsize(path)
-        except OSError as e:
-            raise SceneError(source, "", f"cannot read: {e.strerror or e}") from None
-        limit = current_limits().max_file_bytes
-        if size > limit:
-            raise SceneError(source, "", f"file is {size} bytes, over the limit of {limit} "
-                                         f"({variable('max_file_bytes')})")
-        try:
-            with open(path, "rb") as f:
-                raw = f.read()
-        except OSError as e:
-            raise SceneError(source, "", f"cannot read: {e.strerror or e}") from None
+        if raw is None:
+            raw = _read_raw(path)
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
@@ -160,7 +150,33 @@ def load_scene(path: str, text: Optional[str] = None, base_dir: Optional[str] = 
     """
     if base_dir is None and text is None:
         base_dir = os.path.dirname(os.path.abspath(path))
-    return parse_scene(load_json(path, text), source=path, base_dir=base_dir)
+    # The fast path for the common file; anything it does not take, or any
+    # complaint about what it took, goes the general way, which names it.
+    raw = _read_raw(path) if text is None else text.encode("utf-8")
+    fast = decode_scene(raw)
+    if fast is not None:
+        try:
+            return parse_scene(fast, source=path, base_dir=base_dir)
+        except SceneError:
+            pass
+    return parse_scene(load_json(path, text, raw=raw), source=path, base_dir=base_dir)
+
+
+def _read_raw(path: str) -> bytes:
+    """The file's bytes, within the size limit, or SceneError."""
+    try:
+        size = os.path.getsize(path)
+    except OSError as e:
+        raise SceneError(path, "", f"cannot read: {e.strerror or e}") from None
+    limit = current_limits().max_file_bytes
+    if size > limit:
+        raise SceneError(path, "", f"file is {size} bytes, over the limit of {limit} "
+                                   f"({variable('max_file_bytes')})")
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as e:
+        raise SceneError(path, "", f"cannot read: {e.strerror or e}") from None
 
 
 # --- Validation ---------------------------------------------------------------
@@ -288,7 +304,11 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
     vertices, offsets, colors = _parse_polygons(check, top.get("polygons", []))
     _check_planar(check, vertices, offsets)
     resolver = _materials.MaterialResolver(check, material, _materials.parse_named(check, top.get("materials", {}), material))
-    material_index = [_materials.polygon_materials(check, top.get("polygons", []), colors, resolver)]
+    polygons = top.get("polygons", [])
+    if isinstance(polygons, FastPolygons):  # the fast path takes no per-polygon materials
+        material_index = [np.zeros(len(polygons), dtype=np.int32)]
+    else:
+        material_index = [_materials.polygon_materials(check, polygons, colors, resolver)]
     materials = None
     if "objects" in top:
         o_vertices, o_offsets, o_colors, o_materials, o_index = parse_objects(
@@ -372,6 +392,8 @@ def _parse_material(check: _Checker, value) -> Material:
 
 
 def _parse_polygons(check: _Checker, value):
+    if isinstance(value, FastPolygons):  # decoded and typed already (_fast_json.py)
+        return _fast_polygons(check, value)
     if not isinstance(value, list):
         check.fail("polygons", f"expected a list of polygon objects, got {_kind(value)}")
     n = len(value)
@@ -415,6 +437,18 @@ def _parse_polygons(check: _Checker, value):
     offsets = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
     return vertices, offsets, colors
+
+
+def _fast_polygons(check: _Checker, value: FastPolygons):
+    """The limits on polygons the fast path decoded; any breach goes the general way."""
+    limits = check.limits
+    if value.counts.sum() > limits.max_vertices:
+        check.fail("polygons", "over the vertex limit")
+    if len(value.vertices) and not np.abs(value.vertices).max() <= limits.max_coordinate:
+        check.fail("polygons", "a coordinate over the limit")
+    offsets = np.zeros(len(value.counts) + 1, dtype=np.int64)
+    np.cumsum(value.counts, out=offsets[1:])
+    return value.vertices, offsets, value.colors.copy()
 
 
 def _check_planar(check: _Checker, vertices: np.ndarray, offsets: np.ndarray):

@@ -52,7 +52,8 @@ from typing import Dict, Optional
 
 import numpy as np
 
-__all__ = ["ZScene", "prepare", "rasterise", "zbuffer_ids"]
+__all__ = ["ZScene", "prepare", "rasterise", "zbuffer_ids", "scaled",
+           "palette", "supersampled_image"]
 
 # Upper bounds on the work done per chunk.  They keep every temporary array
 # small (tens to hundreds of kB): such arrays are recycled by the allocator
@@ -150,12 +151,13 @@ def prepare(scene: dict) -> ZScene:
     )
 
 
-def _transform(zs: ZScene, t0: int, t1: int):
+def _transform(zs: ZScene, t0: int, t1: int, row0: int = 0):
     """World triangles t0..t1-1 -> screen x, y and the depth quantity w.
 
     Returns three (3, B) arrays (row k = vertex k of every triangle).  For
     perspective ``w = 1/zv`` (affine in screen space); for orthographic
-    ``w = zv``.
+    ``w = zv``.  ``row0`` is subtracted from y: the coordinates of a window
+    of rows starting at image row ``row0``.
     """
     W, H = zs.width, zs.height
     B = t1 - t0
@@ -179,7 +181,7 @@ def _transform(zs: ZScene, t0: int, t1: int):
     xv *= k
     xv += W * 0.5
     yv *= -k
-    yv += H * 0.5
+    yv += H * 0.5 - row0
     return xv.reshape(3, B), yv.reshape(3, B), w.reshape(3, B)
 
 
@@ -194,7 +196,7 @@ def _edge(xs, ys, xe, ye):
     return m, xs - m * ys
 
 
-def _setup(zs: ZScene, t0: int, sx, sy, w):
+def _setup(zs: ZScene, t0: int, sx, sy, w, H: Optional[int] = None):
     """Per-triangle edge/depth equations, split into two trapezoids.
 
     Vertices are sorted by screen y (a top, b middle, c bottom).  Rows whose
@@ -212,8 +214,11 @@ def _setup(zs: ZScene, t0: int, sx, sy, w):
     ``pa*pix + c0 + cr*i``) and ``poly`` (polygon index + 1, so that
     0 can mean "nothing"); ``halves`` is a list of two dicts
     (top, bottom) with ``row0``, ``nrows``, ``mS``, ``qS``.
+    ``H`` is the number of rows rasterised (default: the image's).
     """
-    W, H = zs.width, zs.height
+    W = zs.width
+    if H is None:
+        H = zs.height
     x0, x1, x2 = sx
     y0, y1, y2 = sy
 
@@ -300,8 +305,13 @@ def _chunks(cum: np.ndarray, size: int):
 def rasterise(zs: ZScene, timings: Optional[dict] = None,
               tri_block: int = _TRI_BLOCK,
               span_chunk: int = _SPAN_CHUNK,
-              frag_chunk: int = _FRAG_CHUNK) -> np.ndarray:
+              frag_chunk: int = _FRAG_CHUNK,
+              rows: Optional[tuple] = None) -> np.ndarray:
     """Z-buffer a prepared scene; returns the int32 (H, W) ids map.
+
+    ``rows = (r0, r1)`` rasterises only image rows r0 .. r1-1 and returns
+    those rows, (r1 - r0, W): the same values as the full map's rows (the
+    projection is the whole image's; only the raster window is smaller).
 
     Triangles go through transform, setup and rasterisation in blocks of
     ``tri_block``; each block's spans are cut into groups of about
@@ -316,6 +326,12 @@ def rasterise(zs: ZScene, timings: Optional[dict] = None,
     clock = time.perf_counter
     t_start = clock()
     W, H = zs.width, zs.height
+    r0 = 0
+    if rows is not None:
+        r0, r1 = int(rows[0]), int(rows[1])
+        if not 0 <= r0 < r1 <= H:
+            raise ValueError(f"rows {rows!r} outside 0..{H}")
+        H = r1 - r0
     persp = zs.perspective
     T = zs.pts.shape[2]
     t_transform = t_setup = t_raster = t_resolve = 0.0
@@ -326,9 +342,9 @@ def rasterise(zs: ZScene, timings: Optional[dict] = None,
     for b0 in range(0, T, tri_block):
         b1 = min(T, b0 + tri_block)
         tA = clock()
-        sx, sy, w = _transform(zs, b0, b1)
+        sx, sy, w = _transform(zs, b0, b1, r0)
         tB = clock()
-        common, halves = _setup(zs, b0, sx, sy, w)
+        common, halves = _setup(zs, b0, sx, sy, w, H)
         del sx, sy, w
         tC = clock()
         t_transform += tB - tA
@@ -427,3 +443,62 @@ def zbuffer_ids(scene: dict, timings: Optional[dict] = None) -> np.ndarray:
     if timings is not None:
         timings["parse"] = t1 - t0
     return ids
+
+
+def scaled(scene: dict, factor: int) -> dict:
+    """A shallow copy of a scene dict at ``factor`` times its width and
+    height: the same view (the aspect is kept), ``factor**2`` pixel centres
+    per pixel of the original, on a regular grid at the centres of its
+    sub-pixels."""
+    out = dict(scene)
+    out["width"] = int(scene.get("width", 512)) * int(factor)
+    out["height"] = int(scene.get("height", 512)) * int(factor)
+    return out
+
+
+def _rgb(value) -> np.ndarray:
+    v = np.asarray(1.0 if value is None else value, dtype=float)
+    return np.repeat(v, 3) if v.ndim == 0 else v.reshape(3)
+
+
+def palette(scene: dict) -> np.ndarray:
+    """(n_polygons + 1, 3) float64: each polygon's colour (``color``, gray or
+    RGB, default 1), and the background (default 0) last, so that
+    ``palette(scene)[ids]`` is the flat-colour picture of an ids map (-1
+    picks the background)."""
+    polys = scene.get("polygons", []) or []
+    rows = [_rgb(p.get("color")) for p in polys]
+    rows.append(_rgb(scene.get("background", 0.0)))
+    return np.stack(rows)
+
+
+def supersampled_image(zs: ZScene, factor: int, colors: np.ndarray,
+                       max_samples: int = 1 << 22) -> np.ndarray:
+    """Flat-colour picture, box-filtered from ``factor x factor`` samples
+    per pixel: (H // factor, W // factor, C) float64.
+
+    ``zs`` is a scene prepared at the sample resolution (:func:`scaled`,
+    then :func:`prepare`); ``colors`` is :func:`palette` (or any
+    (n_polygons + 1, C) table, the background last).  Each pixel is the mean
+    of the colours seen at its ``factor**2`` sample centres.  The samples
+    are rasterised in bands of whole pixel rows of at most about
+    ``max_samples`` samples each, so memory stays bounded for any factor.
+    """
+    S = int(factor)
+    Ws, Hs = zs.width, zs.height
+    if Ws % S or Hs % S:
+        raise ValueError(f"{Ws}x{Hs} is not a multiple of the factor {S}")
+    W, H = Ws // S, Hs // S
+    colors = np.asarray(colors, dtype=np.float64)
+    C = colors.shape[1]
+    out = np.empty((H, W, C), dtype=np.float64)
+    band = max(1, int(max_samples) // (Ws * S))      # pixel rows per band
+    inv = 1.0 / (S * S)
+    for p0 in range(0, H, band):
+        p1 = min(H, p0 + band)
+        ids = rasterise(zs, rows=(p0 * S, p1 * S))
+        for c in range(C):
+            v = colors[:, c][ids]                      # (rows, Ws)
+            s = v.reshape(p1 - p0, S, W, S).sum(axis=(1, 3))
+            out[p0:p1, :, c] = s * inv
+    return out
