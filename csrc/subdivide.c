@@ -802,6 +802,38 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
      * edge on a square boundary does not force subdivision down to pixels. */
     const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size, h = 0.5 * size - s->inset;
 
+    /* A pixel: no need to sort its polygons into three parts, only to find
+     * the nearest one covering its centre.  Its surrounders cover it; of the
+     * rest, a polygon is tested for the centre (its winding number) only if
+     * its box holds the centre and it is nearer than the best so far. */
+    if (size == 1 && s->aa == 0 && !s->translucent) {
+        int32_t best = -1;
+        double best_key = INFINITY;
+        for (int64_t i = s_lo; i < s_hi; i++) {
+            const int32_t k = surround[i];
+            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+            if (best < 0 || key < best_key || (key == best_key && k < best)) {
+                best = k;
+                best_key = key;
+            }
+        }
+        stats->classification_tests += p_hi - p_lo;
+        for (int64_t i = p_lo; i < p_hi; i++) {
+            const item *it = &list[i];
+            if (it->x_max < cx || it->x_min > cx || it->y_max < cy || it->y_min > cy) continue;
+            const int32_t k = it->k;
+            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
+            if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
+            stats->edge_tests += s->offsets[k + 1] - s->offsets[k];
+            if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
+                best = k;
+                best_key = key;
+            }
+        }
+        emit(s, x0, y0, 1, best);
+        return;
+    }
+
     /* Classify the parent's intersecting polygons against the square */
     int64_t p_end = p_hi, top = s_hi;
     const double lo_x = cx - h - HT_SQUARE_MARGIN, hi_x = cx + h + HT_SQUARE_MARGIN;

@@ -109,15 +109,22 @@ def fmt(v, spec="") -> str:
 
 
 def text_table(head: Sequence[str], body: Iterable[Sequence[str]],
-               left: int = 1) -> str:
-    """A plain-text table: the first ``left`` columns left-aligned, the
-    others right-aligned, two spaces between columns."""
+               left=1) -> str:
+    """A plain-text table, two spaces between columns: the first ``left``
+    columns (an int) or the columns whose indices are in ``left`` (a set;
+    negative indices count from the end) left-aligned, the others
+    right-aligned."""
     body = [list(map(str, b)) for b in body]
     widths = [max([len(h)] + [len(b[i]) for b in body])
               for i, h in enumerate(head)]
+    n = len(head)
+    if isinstance(left, int):
+        lcols = set(range(left))
+    else:
+        lcols = {i % n for i in left}
 
     def line(cells):
-        return "  ".join(c.ljust(w) if i < left else c.rjust(w)
+        return "  ".join(c.ljust(w) if i in lcols else c.rjust(w)
                          for i, (c, w) in enumerate(zip(cells, widths))
                          ).rstrip()
 
