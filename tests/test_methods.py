@@ -60,7 +60,13 @@ def test_threads_give_the_same_display_file(method, threads):
     e2, g2, f2, s2, _ = kernel.subdivide(screen.kernel, 200, 150, method=method, threads=threads)
     assert np.array_equal(e1, e2) and g1.tobytes() == g2.tobytes()
     assert s1.squares_per_level == s2.squares_per_level
-    assert s1.counts == s2.counts
+    # A pixel tests a polygon's winding only if it is nearer than the best so
+    # far, so edge_tests depends on the order the polygons come in, which
+    # threads change; every decision, and every other count, does not.
+    c1 = {k: v for k, v in s1.counts.items() if k != "edge_tests"}
+    c2 = {k: v for k, v in s2.counts.items() if k != "edge_tests"}
+    assert c1 == c2
+    assert abs(s1.counts["edge_tests"] - s2.counts["edge_tests"]) <= 0.01 * s1.counts["edge_tests"]
 
 
 def test_edge_method_resolves_squares_with_one_line():

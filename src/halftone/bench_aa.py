@@ -1,0 +1,718 @@
+"""Benchmark of run time against error: ``--aa`` and outside renderers.
+
+Usage::
+
+    python -m halftone.bench aa [--width 160 --height 120]
+        [--scenes few_large,cubes,interpenetrating,slivers,mesh_1k,mesh_10k,mesh_100k]
+        [--settings 0,1,2,3,exact] [--methods edge,quad]
+        [--peers zbuffer,moderngl,matplotlib] [--ref-factor 64]
+        [--repeat 3] [--budget 2] [--timeout 15]
+        [--scale-scenes few_large,cubes,interpenetrating,mesh_1k]
+        [--scale-sizes 320x240,640x480] [--out DIR]
+
+Every scene is given its own 8-bit colour per polygon and a black
+background (:func:`halftone.bench_scenes.flat_colors`) and drawn flat (each
+polygon exactly its colour), so the right value of a pixel is the
+area-weighted mean of the colours seen in it.
+
+**Reference.**  Computed without the renderer: the numpy z-buffer of
+:mod:`halftone.zbuffer` at ``S x S`` samples per pixel (``--ref-factor``,
+default 64: a regular grid of sub-pixel centres), box-filtered, in bands so
+memory stays bounded (:func:`halftone.zbuffer.supersampled_image`).  Its
+error bound: a straight boundary between two colours crossing a pixel is
+sampled, in each of the S sample columns it crosses, at the column's
+centre line, where the midpoint rule is exact for a line, and rounding to
+whole samples costs at most half a sample per column; so the boundary's
+coverage is off by at most ``S * (1/2) / S**2 = 1/(2S)`` of the pixel, and
+the pixel by at most ``n * dc / (2S)`` for n boundaries of colour jump dc
+(<= 1) in it (plus terms of order 1/S**2 at vertices): 1/128 = 2.0 levels
+of 255 per boundary at S = 64.  That worst case needs a boundary parallel
+to the sample rows or columns (every column off the same way); the scenes
+have none, and for a generic slope the column errors are spread over
+(-1/2, 1/2) and mostly cancel (about ``sqrt(S/12) / S**2`` = 0.14 levels per
+boundary at S = 64).  The run also measures it: the reference at S against
+the same at S/2 (the larger of the two errors, which shrink at least as
+1/S), printed as ``reference check``.
+
+**Settings.**  halftone: ``render`` with ``method`` edge and quad and
+``aa`` 0, 1, 2, 3 and exact, in a worker process (a run over ``--timeout``
+seconds is stopped and reported as timed out).  Outside renderers at their
+own settings, in the same run (:mod:`halftone.bench_peers`): the numpy
+z-buffer with 1, 4, 16 and 64 samples per pixel, moderngl (MSAA 0/4/8/16;
+Mesa's llvmpipe here) and matplotlib's mplot3d (Agg, antialiased off/on).
+A peer that is missing or fails is reported as skipped, with the reason.
+Times are the best of ``--repeat`` whole pictures (fewer once the runs of
+a setting took ``--budget`` seconds); a scene's parse is not timed.
+
+**Metrics** against the reference, over all pixels: RMS and maximum absolute
+error, overall and per channel, and the fraction of pixels with a channel
+off by more than 1/255.  Tables show errors in 8-bit levels (x 255).
+
+**Targets.**  (a) for every point (setting) of an outside renderer, does some
+halftone setting reach at most its RMS error in less time?  (b) is
+``--aa exact`` at least as accurate as 16-sample supersampling (and MSAA 16
+where there is one) at no more than its cost?  (c) does the cost of
+``--aa N`` grow with the length of the visible edges rather than the image
+area: each ``--scale-scenes`` scene at the two ``--scale-sizes`` (4x the
+area), comparing the growth of ``aa_pixels`` and of the time (whole render,
+and its part over ``--aa 0``) with 4x (edges grow 2x).
+
+Written to ``--out``: ``aa.csv`` (one row per scene and setting),
+``aa_scaling.csv``, ``aa_targets.csv``, ``aa.txt`` and
+``aa_time_vs_error.png`` (time against RMS error, log-log, one panel per
+scene, one line per renderer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import os
+import sys
+import time
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from . import bench_common as bc
+from . import bench_peers, bench_scenes, zbuffer
+
+DEFAULT_SCENES = ("few_large,cubes,interpenetrating,slivers,mesh_1k,"
+                  "mesh_10k,mesh_100k")
+DEFAULT_SCALE_SCENES = "few_large,cubes,interpenetrating,mesh_1k"
+LEVEL = 1.0 / 255.0
+SQRT8 = math.sqrt(8.0)     # halfway, in log terms, between 2x and 4x
+
+COLUMNS = [
+    "scene", "polygons", "width", "height", "renderer", "setting", "status",
+    "time_s", "runs", "kernel_s", "shade_s",
+    "rms", "rms_r", "rms_g", "rms_b", "max_abs", "max_r", "max_g", "max_b",
+    "frac_over_1_255", "aa_pixels", "fragments", "aa_exact_fallbacks", "note",
+]
+SCALE_COLUMNS = [
+    "scene", "setting", "size_a", "size_b", "area_ratio",
+    "time_a_s", "time_b_s", "time_ratio", "kernel_a_s", "kernel_b_s",
+    "kernel_ratio", "aa_extra_a_s", "aa_extra_b_s", "aa_extra_ratio",
+    "aa_pixels_a", "aa_pixels_b", "aa_pixels_ratio", "edge_like", "note",
+]
+
+
+# --- halftone in a worker process -----------------------------------------
+
+def _aa_value(text):
+    return "exact" if str(text) == "exact" else int(text)
+
+
+def _worker_main(conn, scene_dict):       # pragma: no cover (subprocess)
+    from .render import RenderOptions, render
+    from .scene import parse_scene
+    try:
+        scene = parse_scene(scene_dict, source="<bench aa>")
+        del scene_dict
+        render(scene, RenderOptions(width=32, height=32, mode="flat"))
+        conn.send(("ready", None))
+    except Exception as e:
+        conn.send(("error", f"{type(e).__name__}: {e}"))
+        return
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg is None:
+            return
+        method, aa, width, height, repeat, budget = msg
+        try:
+            opts = RenderOptions(width=width, height=height, method=method,
+                                 aa=aa, mode="flat", threads=1)
+            res, best, runs = bc.repeat_best(
+                lambda: render(scene, opts), repeat, budget,
+                bc.render_measures)
+            st = res.stats
+            conn.send(("ok", {
+                "best": best, "runs": runs, "image": res.image,
+                "aa_pixels": st.get("aa_pixels"),
+                "aa_exact_fallbacks": st.get("aa_exact_fallbacks"),
+                "fragments": st.get("display_file", {}).get("fragments"),
+            }))
+        except Exception as e:
+            conn.send(("error", f"{type(e).__name__}: {e}"))
+
+
+class HalftoneWorker:
+    """halftone renders of one scene in a child process, each request
+    bounded in time: one that takes too long is stopped (the child is
+    killed, by its own handle, and a new one started for the next)."""
+
+    def __init__(self, scene_dict: dict, start_timeout: float = 300.0):
+        self.scene = scene_dict
+        self.ctx = multiprocessing.get_context("spawn")
+        self.proc = None
+        self.conn = None
+        self.start_timeout = start_timeout
+
+    def _start(self):
+        parent, child = self.ctx.Pipe()
+        self.proc = self.ctx.Process(target=_worker_main,
+                                     args=(child, self.scene), daemon=True)
+        self.proc.start()
+        child.close()
+        self.conn = parent
+        if not parent.poll(self.start_timeout):
+            self._kill()
+            raise RuntimeError("halftone worker did not start")
+        kind, info = parent.recv()
+        if kind != "ready":
+            self._kill()
+            raise RuntimeError(f"halftone worker failed: {info}")
+
+    def _kill(self):
+        if self.proc is not None:
+            self.proc.kill()
+            self.proc.join(10)
+        if self.conn is not None:
+            self.conn.close()
+        self.proc = self.conn = None
+
+    def run(self, method, aa, width, height, repeat, budget, timeout):
+        """("ok", payload) | ("timeout", reason) | ("error", reason)."""
+        try:
+            if self.proc is None:
+                self._start()
+            self.conn.send((method, aa, width, height, repeat, budget))
+            if self.conn.poll(timeout + budget):
+                return self.conn.recv()
+        except (EOFError, OSError, RuntimeError) as e:
+            self._kill()
+            return ("error", f"worker: {type(e).__name__}: {e}")
+        self._kill()
+        return ("timeout", f"a run took more than about {timeout:g} s "
+                           f"(stopped)")
+
+    def close(self):
+        if self.proc is not None:
+            try:
+                self.conn.send(None)
+                self.proc.join(10)
+            except (OSError, EOFError):
+                pass
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join(10)
+            self.conn.close()
+        self.proc = self.conn = None
+
+
+# --- metrics --------------------------------------------------------------
+
+def _rgb(img: np.ndarray) -> np.ndarray:
+    img = np.asarray(img, dtype=np.float64)
+    return np.repeat(img[:, :, None], 3, axis=2) if img.ndim == 2 else img
+
+
+def error_metrics(img: np.ndarray, ref: np.ndarray) -> dict:
+    e = _rgb(img) - ref
+    a = np.abs(e)
+    sq = (e * e).mean(axis=(0, 1))
+    mx = a.max(axis=(0, 1))
+    return {
+        "rms": float(math.sqrt(sq.mean())),
+        "rms_r": float(math.sqrt(sq[0])), "rms_g": float(math.sqrt(sq[1])),
+        "rms_b": float(math.sqrt(sq[2])),
+        "max_abs": float(mx.max()),
+        "max_r": float(mx[0]), "max_g": float(mx[1]), "max_b": float(mx[2]),
+        "frac_over_1_255": float(np.mean((a > LEVEL * (1 + 1e-9)).any(axis=2))),
+    }
+
+
+def reference(d: dict, factor: int, colors: np.ndarray) -> np.ndarray:
+    zs = zbuffer.prepare(zbuffer.scaled(d, factor))
+    return zbuffer.supersampled_image(zs, factor, colors)
+
+
+# --- one scene ------------------------------------------------------------
+
+def bench_scene(name: str, width: int, height: int, args, peers,
+                settings, methods) -> Tuple[List[dict], dict]:
+    d = bench_scenes.flat_colors(bench_scenes.scene(name, width, height))
+    colors = zbuffer.palette(d)
+    npoly = len(d["polygons"])
+    S = args.ref_factor
+    bc.progress(f"aa {name}: reference {S}x{S} per pixel")
+    ref, t_ref = bc.timed(lambda: reference(d, S, colors))
+    info = {"scene": name, "polygons": npoly, "ref_s": t_ref}
+    if args.ref_check and S >= 4:
+        half = reference(d, S // 2, colors)
+        m = error_metrics(half, ref)
+        info.update(check_rms=m["rms"], check_max=m["max_abs"],
+                    check_frac=m["frac_over_1_255"])
+        del half
+    rows: List[dict] = []
+
+    def row(renderer, setting):
+        r = {k: None for k in COLUMNS}
+        r.update(scene=name, polygons=npoly, width=width, height=height,
+                 renderer=renderer, setting=setting)
+        rows.append(r)
+        return r
+
+    worker = HalftoneWorker(d)
+    try:
+        for m in methods:
+            for s in settings:
+                r = row(f"halftone-{m}", f"aa{s}" if s != "exact" else "exact")
+                bc.progress(f"aa {name}: halftone {m} --aa {s}")
+                kind, got = worker.run(m, _aa_value(s), width, height,
+                                       args.repeat, args.budget, args.timeout)
+                if kind != "ok":
+                    r.update(status=kind, note=got)
+                    continue
+                best = got["best"]
+                r.update(status="ok", time_s=best.get("wall"),
+                         runs=got["runs"], kernel_s=best.get("kernel"),
+                         shade_s=best.get("shade"),
+                         aa_pixels=got["aa_pixels"],
+                         fragments=got["fragments"],
+                         aa_exact_fallbacks=got["aa_exact_fallbacks"])
+                r.update(error_metrics(got["image"], ref))
+    finally:
+        worker.close()
+
+    for p in peers:
+        state = None
+        for s in p.settings:
+            r = row(p.name, s)
+            why = p.setting_skip(s)
+            if why:
+                r.update(status="skipped", note=why)
+                continue
+            bc.progress(f"aa {name}: {p.name} {s}")
+            try:
+                if state is None:
+                    state = p.prepare(d, colors)
+                if hasattr(p, "warm"):
+                    p.warm(state, s)
+                img, best, runs = bc.repeat_best(
+                    lambda: p.render(state, s), args.repeat, args.budget)
+            except Exception as e:
+                r.update(status="skipped",
+                         note=f"failed: {type(e).__name__}: {e}"[:300])
+                continue
+            r.update(status="ok", time_s=best["wall"], runs=runs)
+            r.update(error_metrics(img, ref))
+        if state is not None:
+            p.release(state)
+    return rows, info
+
+
+# --- target (c): cost against edge length ----------------------------------
+
+def _size(text: str) -> Tuple[int, int]:
+    w, _, h = text.lower().partition("x")
+    return int(w), int(h or w)
+
+
+def bench_scaling(args, settings) -> List[dict]:
+    sizes = [_size(s) for s in bc.split_csv_arg(args.scale_sizes)]
+    if len(sizes) != 2:
+        raise SystemExit("bench aa: --scale-sizes needs two sizes")
+    (wa, ha), (wb, hb) = sizes
+    out = []
+    for name in bc.split_csv_arg(args.scale_scenes):
+        d = bench_scenes.flat_colors(bench_scenes.scene(name, wa, ha))
+        worker = HalftoneWorker(d)
+        got: Dict[Tuple[str, int], dict] = {}
+        try:
+            for s in ["0"] + [s for s in settings if s != "0"]:
+                for (w, h) in sizes:
+                    bc.progress(f"aa scaling {name} {w}x{h} --aa {s}")
+                    kind, res = worker.run(args.scale_method, _aa_value(s),
+                                           w, h, args.scale_repeat,
+                                           args.budget, args.timeout)
+                    got[(s, w)] = {"kind": kind, "res": res}
+        finally:
+            worker.close()
+        for s in settings:
+            if s == "0":
+                continue
+            r = {k: None for k in SCALE_COLUMNS}
+            r.update(scene=name, setting=f"aa{s}" if s != "exact" else "exact",
+                     size_a=f"{wa}x{ha}", size_b=f"{wb}x{hb}",
+                     area_ratio=(wb * hb) / (wa * ha))
+            a, b = got[(s, wa)], got[(s, wb)]
+            a0, b0 = got[("0", wa)], got[("0", wb)]
+            if a["kind"] != "ok" or b["kind"] != "ok":
+                r["note"] = "; ".join(str(x["res"]) for x in (a, b)
+                                      if x["kind"] != "ok")
+                out.append(r)
+                continue
+            A, B = a["res"], b["res"]
+            r.update(time_a_s=A["best"]["wall"], time_b_s=B["best"]["wall"],
+                     kernel_a_s=A["best"].get("kernel"),
+                     kernel_b_s=B["best"].get("kernel"),
+                     aa_pixels_a=A["aa_pixels"], aa_pixels_b=B["aa_pixels"])
+            r["time_ratio"] = r["time_b_s"] / r["time_a_s"]
+            if r["kernel_a_s"]:
+                r["kernel_ratio"] = r["kernel_b_s"] / r["kernel_a_s"]
+            if A["aa_pixels"]:
+                r["aa_pixels_ratio"] = B["aa_pixels"] / A["aa_pixels"]
+            if a0["kind"] == "ok" and b0["kind"] == "ok":
+                ea = r["time_a_s"] - a0["res"]["best"]["wall"]
+                eb = r["time_b_s"] - b0["res"]["best"]["wall"]
+                r["aa_extra_a_s"], r["aa_extra_b_s"] = ea, eb
+                if ea > 0 and eb > 0:
+                    r["aa_extra_ratio"] = eb / ea
+            lin = math.sqrt(r["area_ratio"])          # edge length growth
+            lim = lin * math.sqrt(lin)                # halfway (log) to area
+            ok_pix = r["aa_pixels_ratio"] is not None and \
+                r["aa_pixels_ratio"] < lim
+            ok_t = r["aa_extra_ratio"] is not None and \
+                r["aa_extra_ratio"] < lim
+            r["edge_like"] = bool(ok_pix and ok_t)
+            if r["aa_extra_ratio"] is None:
+                r["note"] = "extra time over --aa 0 too small to measure"
+            out.append(r)
+    return out
+
+
+# --- targets ----------------------------------------------------------------
+
+def _ok(r):
+    return r["status"] == "ok" and r["rms"] is not None
+
+
+def target_a(rows: List[dict], metric: str = "rms") -> Tuple[List[dict], str]:
+    """Each outside point against the fastest halftone point at most as far
+    off (``metric``)."""
+    out = []
+    for sc in dict.fromkeys(r["scene"] for r in rows):
+        mine = [r for r in rows if r["scene"] == sc and _ok(r)
+                and r["renderer"].startswith("halftone")]
+        for p in rows:
+            if p["scene"] != sc or not _ok(p) or \
+                    p["renderer"].startswith("halftone"):
+                continue
+            cand = [h for h in mine if h[metric] <= p[metric]]
+            res = {"target": f"a/{metric}", "scene": sc,
+                   "peer": f"{p['renderer']} {p['setting']}",
+                   "peer_error": p[metric], "peer_time_s": p["time_s"]}
+            if not cand:
+                res.update(halftone=None, halftone_error=None,
+                           halftone_time_s=None, outcome="not reached",
+                           ok=False)
+            else:
+                h = min(cand, key=lambda h: h["time_s"])
+                res.update(halftone=f"{h['renderer'][9:]} {h['setting']}",
+                           halftone_error=h[metric], halftone_time_s=h["time_s"],
+                           outcome="faster" if h["time_s"] < p["time_s"]
+                           else "slower", ok=h["time_s"] < p["time_s"])
+                res["speedup"] = p["time_s"] / h["time_s"]
+            out.append(res)
+    n = len(out)
+    k = sum(1 for r in out if r["ok"])
+    nr = sum(1 for r in out if r["outcome"] == "not reached")
+    summary = (f"TARGET (a) [{metric}]: halftone reaches the error of {k} of "
+               f"{n} outside points in less time ({n - k - nr} slower, "
+               f"{nr} errors not reached): "
+               + ("MET" if n and k == n else "NOT MET"))
+    return out, summary
+
+
+def target_b(rows: List[dict], methods) -> Tuple[List[dict], str]:
+    out = []
+    peers16 = (("zbuffer", "ss16"), ("moderngl", "msaa16"))
+    for sc in dict.fromkeys(r["scene"] for r in rows):
+        for m in methods:
+            ex = next((r for r in rows if r["scene"] == sc
+                       and r["renderer"] == f"halftone-{m}"
+                       and r["setting"] == "exact"), None)
+            for pn, ps in peers16:
+                p = next((r for r in rows if r["scene"] == sc
+                          and r["renderer"] == pn and r["setting"] == ps), None)
+                if p is None or not _ok(p):
+                    continue
+                res = {"target": "b", "scene": sc, "peer": f"{pn} {ps}",
+                       "halftone": f"{m} exact", "peer_error": p["rms"],
+                       "peer_time_s": p["time_s"]}
+                if ex is None or not _ok(ex):
+                    res.update(outcome=(ex or {}).get("status") or "missing",
+                               ok=False,
+                               note=(ex or {}).get("note"))
+                    out.append(res)
+                    continue
+                acc = ex["rms"] <= p["rms"] and ex["max_abs"] <= p["max_abs"]
+                cheap = ex["time_s"] <= p["time_s"]
+                res.update(halftone_error=ex["rms"],
+                           halftone_time_s=ex["time_s"],
+                           accurate=acc, cheaper=cheap, ok=acc and cheap,
+                           speedup=p["time_s"] / ex["time_s"],
+                           outcome=("as accurate" if acc else "LESS accurate")
+                           + ", " + ("no dearer" if cheap else "DEARER"))
+                out.append(res)
+    n = len(out)
+    k = sum(1 for r in out if r["ok"])
+    acc = sum(1 for r in out if r.get("accurate"))
+    cheap = sum(1 for r in out if r.get("cheaper"))
+    summary = (f"TARGET (b): --aa exact is at least as accurate (RMS and max) "
+               f"as 16-sample supersampling in {acc} of {n} comparisons, no "
+               f"dearer in {cheap}, both in {k}: "
+               + ("MET" if n and k == n else "NOT MET"))
+    return out, summary
+
+
+def target_c(scale: List[dict]) -> str:
+    if not scale:
+        return "TARGET (c): not measured"
+    k = sum(1 for r in scale if r["edge_like"])
+    n = len(scale)
+    pix = [r["aa_pixels_ratio"] for r in scale if r["aa_pixels_ratio"]]
+    ext = [r["aa_extra_ratio"] for r in scale if r["aa_extra_ratio"]]
+    tim = [r["time_ratio"] for r in scale if r["time_ratio"]]
+    area = scale[0]["area_ratio"]
+    return (f"TARGET (c): at {area:g}x the area, aa_pixels grow a median "
+            f"{bc.fmt(bc.median(pix), '.2f')}x, the time over --aa 0 a median "
+            f"{bc.fmt(bc.median(ext), '.2f')}x, the whole render a median "
+            f"{bc.fmt(bc.median(tim), '.2f')}x (edges grow "
+            f"{math.sqrt(area):g}x); edge-like (both under "
+            f"{math.sqrt(area) ** 1.5:.2f}x, halfway in log terms) in {k} of "
+            f"{n}: " + ("MET" if n and k == n else "NOT MET"))
+
+
+# --- text -------------------------------------------------------------------
+
+def _lv(v, spec=".3f"):
+    return "n/a" if v is None else format(v * 255.0, spec)
+
+
+def results_table(rows: List[dict]) -> str:
+    head = ["scene", "renderer", "setting", "time ms", "runs", "rms",
+            "rms r/g/b", "max", "frac>1/255", "aa_pixels", "status"]
+    body = []
+    for r in rows:
+        if r["status"] != "ok":
+            body.append([r["scene"], r["renderer"], r["setting"]]
+                        + ["-"] * 7 + [f"{r['status']}: {r['note']}"])
+            continue
+        body.append([
+            r["scene"], r["renderer"], r["setting"], bc.fmt_ms(r["time_s"]),
+            str(r["runs"]), _lv(r["rms"]),
+            "/".join(_lv(r[k], ".2f") for k in ("rms_r", "rms_g", "rms_b")),
+            _lv(r["max_abs"], ".1f"), bc.fmt(r["frac_over_1_255"], ".4f"),
+            bc.fmt(r["aa_pixels"]), "ok"])
+    return bc.text_table(head, body, left={0, 1, 2, -1})
+
+
+def targets_table(res: List[dict]) -> str:
+    head = ["scene", "outside point", "its rms", "its ms", "halftone",
+            "rms", "ms", "speedup", "outcome"]
+    body = []
+    for r in res:
+        body.append([r["scene"], r["peer"], _lv(r["peer_error"]),
+                     bc.fmt_ms(r["peer_time_s"]), r.get("halftone") or "-",
+                     _lv(r.get("halftone_error")),
+                     bc.fmt_ms(r.get("halftone_time_s")),
+                     bc.fmt(r.get("speedup"), ".2f"), r["outcome"]])
+    return bc.text_table(head, body, left={0, 1, 4, -1})
+
+
+def scaling_table(scale: List[dict]) -> str:
+    head = ["scene", "setting", "sizes", "aa_pix a", "aa_pix b", "pix x",
+            "time ms a", "time ms b", "time x", "kernel x", "aa extra ms a",
+            "aa extra ms b", "extra x", "edge-like"]
+    body = []
+    for r in scale:
+        body.append([
+            r["scene"], r["setting"], f"{r['size_a']}->{r['size_b']}",
+            bc.fmt(r["aa_pixels_a"]), bc.fmt(r["aa_pixels_b"]),
+            bc.fmt(r["aa_pixels_ratio"], ".2f"), bc.fmt_ms(r["time_a_s"]),
+            bc.fmt_ms(r["time_b_s"]), bc.fmt(r["time_ratio"], ".2f"),
+            bc.fmt(r["kernel_ratio"], ".2f"), bc.fmt_ms(r["aa_extra_a_s"]),
+            bc.fmt_ms(r["aa_extra_b_s"]), bc.fmt(r["aa_extra_ratio"], ".2f"),
+            ("yes" if r["edge_like"] else "no") if r["note"] is None
+            else f"no ({r['note']})"])
+    return bc.text_table(head, body, left={0, 1, 2, -1})
+
+
+def reference_text(infos: List[dict], S: int) -> str:
+    lines = [
+        f"reference: numpy z-buffer, {S}x{S} samples per pixel (regular grid "
+        f"of sub-pixel centres), box filter; bound per boundary crossing a "
+        f"pixel: 1/(2S) = {_lv(1 / (2 * S), '.2f')} levels worst case "
+        f"(boundary parallel to the sample grid), about "
+        f"sqrt(S/12)/S^2 = {_lv(math.sqrt(S / 12) / S ** 2, '.2f')} levels "
+        f"for a generic slope.",
+        f"reference check, S={S} against S={S // 2} (levels of 255): about "
+        f"the error of the S={S // 2} one, which is at least that of S={S}:",
+    ]
+    head = ["scene", "polygons", "ref s", "check rms", "check max",
+            "check frac>1/255"]
+    body = [[i["scene"], str(i["polygons"]), f"{i['ref_s']:.2f}",
+             _lv(i.get("check_rms"), ".4f"), _lv(i.get("check_max"), ".2f"),
+             bc.fmt(i.get("check_frac"), ".5f")] for i in infos]
+    return "\n".join(lines) + "\n" + bc.text_table(head, body)
+
+
+def plot(rows: List[dict], out: str) -> Optional[str]:
+    plt = bc.pyplot("bench aa")
+    if plt is None:
+        return None
+    scenes = list(dict.fromkeys(r["scene"] for r in rows))
+    ncol = min(4, len(scenes)) or 1
+    nrow = (len(scenes) + ncol - 1) // ncol or 1
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 3.8 * nrow),
+                             squeeze=False)
+    style = {"halftone-edge": ("tab:orange", "o-"),
+             "halftone-quad": ("tab:red", "s-"),
+             "zbuffer": ("tab:blue", "^-"), "moderngl": ("tab:green", "D-"),
+             "matplotlib": ("tab:purple", "v-")}
+    floor = 1e-3   # levels: exact answers are drawn here
+    for ax, sc in zip(axes.flat, scenes):
+        for rend in dict.fromkeys(r["renderer"] for r in rows):
+            rs = [r for r in rows if r["scene"] == sc
+                  and r["renderer"] == rend and _ok(r)]
+            if not rs:
+                continue
+            c, mk = style.get(rend, ("gray", "x-"))
+            xs = [max(r["rms"] * 255, floor) for r in rs]
+            ys = [r["time_s"] * 1000 for r in rs]
+            ax.plot(xs, ys, mk, color=c, label=rend, ms=4, lw=1)
+            for x, y, r in zip(xs, ys, rs):
+                ax.annotate(r["setting"], (x, y), fontsize=6,
+                            xytext=(2, 2), textcoords="offset points")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        npoly = next((r["polygons"] for r in rows if r["scene"] == sc), "?")
+        ax.set_title(f"{sc} ({npoly} polygons)", fontsize=9)
+        ax.set_xlabel("RMS error, levels of 255")
+        ax.set_ylabel("time, ms")
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in list(axes.flat)[len(scenes):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=7)
+    w, h = rows[0]["width"], rows[0]["height"]
+    fig.suptitle(f"time against error at {w}x{h}, flat colours "
+                 f"(lower left is better)")
+    fig.tight_layout()
+    p = os.path.join(out, "aa_time_vs_error.png")
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--width", type=int, default=160)
+    ap.add_argument("--height", type=int, default=120)
+    ap.add_argument("--scenes", default=DEFAULT_SCENES)
+    ap.add_argument("--settings", default="0,1,2,3,exact",
+                    help="halftone --aa settings (default 0,1,2,3,exact)")
+    ap.add_argument("--methods", default="edge,quad")
+    ap.add_argument("--peers", default="zbuffer,moderngl,matplotlib",
+                    help="outside renderers (default all three; '' for none)")
+    ap.add_argument("--ref-factor", type=int, default=64,
+                    help="reference samples per pixel side (default 64)")
+    ap.add_argument("--no-ref-check", dest="ref_check", action="store_false",
+                    help="skip comparing the reference with one at half "
+                         "the factor")
+    ap.add_argument("--budget", type=float, default=2.0,
+                    help="seconds of runs after which a setting stops "
+                         "repeating (default 2)")
+    ap.add_argument("--timeout", type=float, default=15.0,
+                    help="stop a halftone run after this many seconds "
+                         "(default 15)")
+    ap.add_argument("--scale-scenes", default=DEFAULT_SCALE_SCENES,
+                    help="scenes of target (c) ('' to skip it)")
+    ap.add_argument("--scale-sizes", default="320x240,640x480")
+    ap.add_argument("--scale-method", default="edge")
+    ap.add_argument("--scale-repeat", type=int, default=5)
+
+
+def run(args) -> int:
+    names = bc.split_csv_arg(args.scenes)
+    for n in names + bc.split_csv_arg(args.scale_scenes):
+        if not bench_scenes.known(n):
+            raise SystemExit(f"bench aa: unknown scene {n!r}")
+    settings = bc.split_csv_arg(args.settings)
+    for s in settings:
+        _aa_value(s)
+    methods = bc.split_csv_arg(args.methods)
+    out = bc.ensure_dir(args.out)
+
+    t_all = time.perf_counter()
+    bc.warm_up(renderer=False)
+    peers = bench_peers.all_peers(bc.split_csv_arg(args.peers))
+    rows: List[dict] = []
+    infos: List[dict] = []
+    try:
+        for n in names:
+            r, info = bench_scene(n, args.width, args.height, args, peers,
+                                  settings, methods)
+            rows.extend(r)
+            infos.append(info)
+    finally:
+        for p in peers:
+            p.close()
+    scale = bench_scaling(args, settings) if bc.split_csv_arg(
+        args.scale_scenes) else []
+    elapsed = time.perf_counter() - t_all
+
+    ta, sa = target_a(rows, "rms")
+    ta_max, sa_max = target_a(rows, "max_abs")
+    tb, sb = target_b(rows, methods)
+    sc = target_c(scale)
+    peer_notes = []
+    for p in peers:
+        if p.unavailable:
+            peer_notes.append(f"  {p.name}: skipped: {p.unavailable}")
+        else:
+            extra = getattr(p, "renderer", None)
+            peer_notes.append(f"  {p.name}: ok" + (f" ({extra})" if extra
+                                                  else ""))
+    text = "\n\n".join([
+        f"halftone bench aa: {args.width}x{args.height}, flat colours, "
+        f"whole-picture time, best of {args.repeat} (fewer once a setting's "
+        f"runs took {args.budget:g} s); errors in levels of 255 against the "
+        f"reference",
+        reference_text(infos, args.ref_factor),
+        "outside renderers:\n" + "\n".join(peer_notes),
+        results_table(rows),
+        "(a) each outside point against the fastest halftone setting at most "
+        "as far off (RMS):",
+        targets_table(ta),
+        sa,
+        sa_max + "  (the same on the maximum error)",
+        "(b) --aa exact against 16-sample supersampling:",
+        targets_table(tb),
+        sb,
+        f"(c) cost of --aa against image area, method "
+        f"{args.scale_method}, best of {args.scale_repeat}:",
+        scaling_table(scale),
+        sc,
+        f"bench aa wall time {elapsed:.1f} s",
+    ]) + "\n"
+    print(text, end="")
+    bc.write_text(os.path.join(out, "aa.txt"), text)
+    bc.write_csv(os.path.join(out, "aa.csv"), COLUMNS, rows)
+    bc.write_csv(os.path.join(out, "aa_scaling.csv"), SCALE_COLUMNS, scale)
+    tcols = ["target", "scene", "peer", "peer_error", "peer_time_s",
+             "halftone", "halftone_error", "halftone_time_s", "speedup",
+             "accurate", "cheaper", "outcome", "ok", "note"]
+    bc.write_csv(os.path.join(out, "aa_targets.csv"), tcols,
+                 ta + ta_max + tb)
+    p = plot(rows, out)
+    if p:
+        print(f"wrote {p}")
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog="halftone bench aa",
+                                 description=__doc__.split("\n\n")[0])
+    add_arguments(ap)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default="bench-out")
+    return run(ap.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
