@@ -321,6 +321,28 @@ def extensions_scene():
     }
 
 
+def transparency_scene():
+    """Translucent panes cutting through each other over an opaque table and a
+    sphere: the subdivision resolves their order square by square."""
+    def pane(cx, cy, cz, w, h, rot, color, opacity):
+        corners = np.array([[-w, -h, 0], [w, -h, 0], [w, h, 0], [-w, h, 0]]) @ rotation(*rot).T
+        return {"vertices": np.round(corners + [cx, cy, cz], 6).tolist(), "color": color,
+                "material": {"opacity": opacity}}
+    return {
+        "width": 560, "height": 400, "background": [0.9, 0.92, 0.95],
+        "camera": {"eye": [0.6, 2.2, 7.5], "target": [0, 0.6, 0], "fov": 40},
+        "lights": [{"position": [-3, 6, 5], "intensity": 0.9}, {"direction": [0.2, -1, -0.4], "intensity": 0.25}],
+        "material": {"K": 0.8, "M": 0.2},
+        "polygons": [{"vertices": [[-4, -0.01, -4], [4, -0.01, -4], [4, -0.01, 3], [-4, -0.01, 3]],
+                      "color": [0.55, 0.42, 0.3]},
+                     pane(-0.5, 1.2, 0.2, 1.3, 1.0, (0, 25, 0), [0.2, 0.45, 0.95], 0.45),
+                     pane(0.6, 1.1, 0.0, 1.2, 1.0, (0, -30, 8), [0.95, 0.3, 0.2], 0.5),
+                     pane(0.1, 0.6, 0.9, 1.6, 0.5, (-60, 0, 0), [0.3, 0.85, 0.35], 0.35)],
+        "objects": [{"primitive": "sphere", "radius": 0.6, "segments": [32, 16], "translate": [0.2, 0.6, -1.4],
+                     "color": [0.95, 0.8, 0.2]}],
+    }
+
+
 def figures():
     write("fig5a.json", figure5("lines"))      # the display file's points
     write("fig5b.json", figure5("gray"))       # s = K|cos theta| / (r + C) + M
@@ -329,6 +351,7 @@ def figures():
     write("fig6a.json", figure6([3.0, 2.4, 3.3], [-1.15, -0.75, 1.15]))    # two views of a surface in 4-space
     write("fig6b.json", figure6([-3.4, 1.5, 2.6], [-0.7, -0.75, -1.15]))
     write("extensions.json", extensions_scene())
+    write("transparency.json", transparency_scene())
 
 
 if __name__ == "__main__":

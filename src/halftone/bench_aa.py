@@ -7,7 +7,7 @@ Usage::
         [--settings 0,1,2,3,exact] [--methods edge,quad]
         [--peers zbuffer,moderngl,matplotlib] [--ref-factor 64]
         [--repeat 3] [--budget 2] [--timeout 15]
-        [--scale-scenes few_large,cubes,interpenetrating,mesh_1k]
+        [--scale-scenes cubes,interpenetrating,slivers,mesh_1k]
         [--scale-sizes 320x240,640x480] [--out DIR]
 
 Every scene is given its own 8-bit colour per polygon and a black
@@ -80,7 +80,7 @@ from . import bench_peers, bench_scenes, zbuffer
 
 DEFAULT_SCENES = ("few_large,cubes,interpenetrating,slivers,mesh_1k,"
                   "mesh_10k,mesh_100k")
-DEFAULT_SCALE_SCENES = "few_large,cubes,interpenetrating,mesh_1k"
+DEFAULT_SCALE_SCENES = "cubes,interpenetrating,slivers,mesh_1k"
 LEVEL = 1.0 / 255.0
 SQRT8 = math.sqrt(8.0)     # halfway, in log terms, between 2x and 4x
 
@@ -94,6 +94,7 @@ SCALE_COLUMNS = [
     "scene", "setting", "size_a", "size_b", "area_ratio",
     "time_a_s", "time_b_s", "time_ratio", "kernel_a_s", "kernel_b_s",
     "kernel_ratio", "aa_extra_a_s", "aa_extra_b_s", "aa_extra_ratio",
+    "kernel_extra_a_s", "kernel_extra_b_s", "kernel_extra_ratio",
     "aa_pixels_a", "aa_pixels_b", "aa_pixels_ratio", "edge_like", "note",
 ]
 
@@ -358,19 +359,24 @@ def bench_scaling(args, settings) -> List[dict]:
             if A["aa_pixels"]:
                 r["aa_pixels_ratio"] = B["aa_pixels"] / A["aa_pixels"]
             if a0["kind"] == "ok" and b0["kind"] == "ok":
-                ea = r["time_a_s"] - a0["res"]["best"]["wall"]
-                eb = r["time_b_s"] - b0["res"]["best"]["wall"]
-                r["aa_extra_a_s"], r["aa_extra_b_s"] = ea, eb
-                if ea > 0 and eb > 0:
-                    r["aa_extra_ratio"] = eb / ea
+                A0, B0 = a0["res"]["best"], b0["res"]["best"]
+                # the cost of --aa N: what it adds to the --aa 0 render,
+                # whole (kernel + compositing) and in the kernel alone
+                for key, ta, tb in (
+                        ("aa_extra", r["time_a_s"] - A0["wall"],
+                         r["time_b_s"] - B0["wall"]),
+                        ("kernel_extra",
+                         (r["kernel_a_s"] or 0) - A0.get("kernel", 0),
+                         (r["kernel_b_s"] or 0) - B0.get("kernel", 0))):
+                    r[f"{key}_a_s"], r[f"{key}_b_s"] = ta, tb
+                    if ta > 0 and tb > 0:
+                        r[f"{key}_ratio"] = tb / ta
             lin = math.sqrt(r["area_ratio"])          # edge length growth
             lim = lin * math.sqrt(lin)                # halfway (log) to area
-            ok_pix = r["aa_pixels_ratio"] is not None and \
-                r["aa_pixels_ratio"] < lim
-            ok_t = r["aa_extra_ratio"] is not None and \
-                r["aa_extra_ratio"] < lim
-            r["edge_like"] = bool(ok_pix and ok_t)
-            if r["aa_extra_ratio"] is None:
+            checks = [r["aa_pixels_ratio"], r["kernel_extra_ratio"],
+                      r["aa_extra_ratio"]]
+            r["edge_like"] = all(c is not None and c < lim for c in checks)
+            if r["aa_extra_ratio"] is None or r["kernel_extra_ratio"] is None:
                 r["note"] = "extra time over --aa 0 too small to measure"
             out.append(r)
     return out
@@ -466,17 +472,18 @@ def target_c(scale: List[dict]) -> str:
         return "TARGET (c): not measured"
     k = sum(1 for r in scale if r["edge_like"])
     n = len(scale)
-    pix = [r["aa_pixels_ratio"] for r in scale if r["aa_pixels_ratio"]]
-    ext = [r["aa_extra_ratio"] for r in scale if r["aa_extra_ratio"]]
-    tim = [r["time_ratio"] for r in scale if r["time_ratio"]]
+    def med(key):
+        return bc.fmt(bc.median([r[key] for r in scale if r[key]]), ".2f")
+
     area = scale[0]["area_ratio"]
-    return (f"TARGET (c): at {area:g}x the area, aa_pixels grow a median "
-            f"{bc.fmt(bc.median(pix), '.2f')}x, the time over --aa 0 a median "
-            f"{bc.fmt(bc.median(ext), '.2f')}x, the whole render a median "
-            f"{bc.fmt(bc.median(tim), '.2f')}x (edges grow "
-            f"{math.sqrt(area):g}x); edge-like (both under "
-            f"{math.sqrt(area) ** 1.5:.2f}x, halfway in log terms) in {k} of "
-            f"{n}: " + ("MET" if n and k == n else "NOT MET"))
+    return (f"TARGET (c): at {area:g}x the area (edges {math.sqrt(area):g}x "
+            f"longer), medians: aa_pixels grow {med('aa_pixels_ratio')}x, "
+            f"the time --aa N adds over --aa 0 {med('aa_extra_ratio')}x "
+            f"(in the kernel {med('kernel_extra_ratio')}x), the whole render "
+            f"{med('time_ratio')}x; edge-like (all three under "
+            f"{math.sqrt(area) ** 1.5:.2f}x, halfway from {math.sqrt(area):g}x "
+            f"to {area:g}x in log terms) in {k} of {n}: "
+            + ("MET" if n and k == n else "NOT MET"))
 
 
 # --- text -------------------------------------------------------------------
@@ -518,8 +525,9 @@ def targets_table(res: List[dict]) -> str:
 
 def scaling_table(scale: List[dict]) -> str:
     head = ["scene", "setting", "sizes", "aa_pix a", "aa_pix b", "pix x",
-            "time ms a", "time ms b", "time x", "kernel x", "aa extra ms a",
-            "aa extra ms b", "extra x", "edge-like"]
+            "time ms a", "time ms b", "time x", "extra ms a", "extra ms b",
+            "extra x", "k extra ms a", "k extra ms b", "k extra x",
+            "edge-like"]
     body = []
     for r in scale:
         body.append([
@@ -527,8 +535,10 @@ def scaling_table(scale: List[dict]) -> str:
             bc.fmt(r["aa_pixels_a"]), bc.fmt(r["aa_pixels_b"]),
             bc.fmt(r["aa_pixels_ratio"], ".2f"), bc.fmt_ms(r["time_a_s"]),
             bc.fmt_ms(r["time_b_s"]), bc.fmt(r["time_ratio"], ".2f"),
-            bc.fmt(r["kernel_ratio"], ".2f"), bc.fmt_ms(r["aa_extra_a_s"]),
-            bc.fmt_ms(r["aa_extra_b_s"]), bc.fmt(r["aa_extra_ratio"], ".2f"),
+            bc.fmt_ms(r["aa_extra_a_s"]), bc.fmt_ms(r["aa_extra_b_s"]),
+            bc.fmt(r["aa_extra_ratio"], ".2f"),
+            bc.fmt_ms(r["kernel_extra_a_s"]), bc.fmt_ms(r["kernel_extra_b_s"]),
+            bc.fmt(r["kernel_extra_ratio"], ".2f"),
             ("yes" if r["edge_like"] else "no") if r["note"] is None
             else f"no ({r['note']})"])
     return bc.text_table(head, body, left={0, 1, 2, -1})
@@ -624,7 +634,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="scenes of target (c) ('' to skip it)")
     ap.add_argument("--scale-sizes", default="320x240,640x480")
     ap.add_argument("--scale-method", default="edge")
-    ap.add_argument("--scale-repeat", type=int, default=5)
+    ap.add_argument("--scale-repeat", type=int, default=7)
 
 
 def run(args) -> int:
