@@ -12,9 +12,11 @@ help:  ## list the targets
 
 install: $(VENV)/.installed  ## make the virtual environment and install halftone (compiles the C kernel)
 
+# Editable, so that the tests see the working tree's Python at once; a change
+# to the C (or the build) rebuilds the kernel.
 $(VENV)/.installed: $(KERNEL)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet ".[test]"
+	$(BIN)/python -m pip install --quiet -e ".[test]"
 	touch $@
 
 test: install  ## run the whole test suite
