@@ -22,7 +22,14 @@ $(VENV)/.installed: $(KERNEL)
 test: install  ## run the whole test suite
 	$(BIN)/python -m pytest
 
-bench: install  ## run the benchmark suite against a numpy z-buffer
+# `make bench` also installs the bench extra (matplotlib for the plots, moderngl
+# for an outside renderer); `make test` does without it.
+$(VENV)/.installed-bench: $(KERNEL)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet ".[test,bench]"
+	touch $(VENV)/.installed $@
+
+bench: $(VENV)/.installed-bench  ## run the benchmarks (core: against a numpy z-buffer; methods; aa) into bench-out/
 	$(BIN)/python -m halftone.bench
 
 scenes: install  ## rewrite the example scenes in scenes/

@@ -14,8 +14,9 @@
  * With clang: clang -fsanitize=fuzzer,address,undefined -DHT_LIBFUZZER ...
  * (libFuzzer provides main).  Otherwise main() below runs a bounded number
  * of inputs from a seeded generator, libFuzzer-style flags:
- *   fuzz_kernel [-runs=N] [-max_total_time=SECONDS] [-seed=N]
- * and prints the count of executions.  `make fuzz` builds and runs it.
+ *   fuzz_kernel [-runs=N] [-max_total_time=SECONDS] [-seed=N] [-slow=S] [-hang=S]
+ * and prints the count of executions; an input that runs longer than -slow
+ * (1 s) is reported, and longer than -hang (60 s) fails the run.  `make fuzz` builds and runs it.
  */
 #include <math.h>
 #include <stdint.h>
@@ -184,6 +185,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     options.one_edge_tags = (o >> 4) & 1;
     options.three_part_list = (o >> 5) & 1;
     options.aa = aa % 4 != 0 ? 0 : (aa >> 2) % 12 == 11 ? HT_AA_EXACT : (int32_t)((aa >> 2) % 12) - 1;
+    if (options.aa > 3 && (int64_t)options.width * options.height > 256) options.aa = 3;  /* 4^aa samples a pixel */
     options.threads = 1 + (int32_t)(take(&r, 1) % 4);
     if (o >> 6 == 3) options.threads = (int32_t)take(&r, 1) % 80 - 8;
 
@@ -245,9 +247,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const int small = options.width > 0 && options.height > 0
                    && (int64_t)options.width * options.height <= (int64_t)MAX_SIDE * MAX_SIDE;
     if (scratch_size > 0 && capacity > 0 && small) {
-        const int short_scratch = take(&r, 1) % 16 == 0;
+        const int short_scratch = take(&r, 1) % 16 == 5;  /* not when the bytes have run out */
         const uint8_t room = (uint8_t)take(&r, 1);
-        const int64_t cap = room % 8 == 0 ? (int64_t)(room >> 3) : capacity;  /* sometimes too little */
+        const int64_t cap = room % 8 == 5 ? (int64_t)(room >> 3) : capacity;  /* sometimes too little */
         void *scratch = xmalloc(scratch_size);
         ht_display_file out;
         memset(&out, 0, sizeof out);
@@ -266,6 +268,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         const int status = ht_subdivide(&polygons, &options, scratch,
                                         short_scratch ? scratch_size - 1 : scratch_size, &out, &stats);
         if (short_scratch && status == HT_OK) fail("ht_subdivide took too little scratch");
+        if (!short_scratch && status == HT_ERR_SCRATCH)
+            fail("ht_subdivide wants more scratch than ht_subdivide_scratch_size said");
         if (status < HT_OK || status > HT_ERR_TILING) fail("ht_subdivide: status out of range");
         statuses[status]++;
         if (status == HT_OK) {
@@ -300,14 +304,17 @@ static uint64_t next(uint64_t *s)
 int main(int argc, char **argv)
 {
     long long runs = 100000;
-    double seconds = 0;
+    double seconds = 0, slow = 1.0, hang = 60.0;
     unsigned long long seed = 1;
     for (int i = 1; i < argc; i++) {
         if (!strncmp(argv[i], "-runs=", 6)) runs = atoll(argv[i] + 6);
         else if (!strncmp(argv[i], "-max_total_time=", 16)) seconds = atof(argv[i] + 16);
         else if (!strncmp(argv[i], "-seed=", 6)) seed = strtoull(argv[i] + 6, NULL, 10);
+        else if (!strncmp(argv[i], "-slow=", 6)) slow = atof(argv[i] + 6);
+        else if (!strncmp(argv[i], "-hang=", 6)) hang = atof(argv[i] + 6);
         else {
-            fprintf(stderr, "usage: %s [-runs=N] [-max_total_time=SECONDS] [-seed=N]\n", argv[0]);
+            fprintf(stderr, "usage: %s [-runs=N] [-max_total_time=SECONDS] [-seed=N] [-slow=SECONDS] "
+                            "[-hang=SECONDS]\n", argv[0]);
             return 2;
         }
     }
@@ -323,7 +330,13 @@ int main(int argc, char **argv)
             const uint64_t v = next(&state);
             memcpy(buffer + i, &v, size - i < 8 ? size - i : 8);
         }
+        const clock_t t0 = clock();
         LLVMFuzzerTestOneInput(buffer, size);
+        const double took = (double)(clock() - t0) / CLOCKS_PER_SEC;
+        if (took > slow) {
+            fprintf(stderr, "fuzz_kernel: run %lld took %.2f s (%s)\n", done, took, context);
+            if (took > hang) fail("an input ran longer than the -hang limit");
+        }
     }
     printf("fuzz_kernel: %lld executions (seed %llu), no crash, no sanitizer report; ht_subdivide:", done, seed);
     for (int i = 0; i <= HT_ERR_TILING; i++) printf(" %s %lld%s", i == HT_OK ? "ok" : ht_strerror(i), statuses[i],

@@ -738,36 +738,52 @@ static void pixel_layers(subdivision *s, int32_t x0, int32_t y0,
     emit_layers(s, x0, y0, 1, layers, n);
 }
 
-static void antialias(subdivision *s, int32_t x0, int32_t y0,
-                      int64_t s_lo, int64_t top, int64_t p_lo, int64_t p_seen)
+/* The polygon nearest at (cx, cy) of the surrounders surround[s_lo .. s_hi)
+ * (which cover it) and the list items [p_lo, p_hi) that do (tested by their
+ * winding number, and only when their box holds the point and they are
+ * nearer than the best so far); -1 if none.  Ties go to the lower number. */
+static int32_t nearest_at(subdivision *s, int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi,
+                          double cx, double cy)
 {
-    const double cx = x0 + 0.5, cy = y0 + 0.5;
-    ht__coverage *c = &s->cov;
-    int n = 0;
     int32_t best = -1;
     double best_key = INFINITY;
-    for (int64_t i = s_lo; i < top; i++) {
+    for (int64_t i = s_lo; i < s_hi; i++) {
         const int32_t k = s->surround[i];
-        c->cand[n] = k;
-        c->cand_surrounds[n++] = 1;
         const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
         if (best < 0 || key < best_key || (key == best_key && k < best)) {
             best = k;
             best_key = key;
         }
     }
-    for (int64_t i = p_lo; i < p_seen; i++) {
-        const int32_t k = s->list[i].k;
-        c->cand[n] = k;
-        c->cand_surrounds[n++] = 0;
+    for (int64_t i = p_lo; i < p_hi; i++) {
+        const item *it = &s->list[i];
+        if (it->x_max < cx || it->x_min > cx || it->y_max < cy || it->y_min > cy) continue;
+        const int32_t k = it->k;
         const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
         if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
+        s->stats->edge_tests += s->offsets[k + 1] - s->offsets[k];
         if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
             best = k;
             best_key = key;
         }
     }
-    emit(s, x0, y0, 1, best);
+    return best;
+}
+
+static void antialias(subdivision *s, int32_t x0, int32_t y0,
+                      int64_t s_lo, int64_t top, int64_t p_lo, int64_t p_seen)
+{
+    ht__coverage *c = &s->cov;
+    int n = 0;
+    for (int64_t i = s_lo; i < top; i++) {
+        c->cand[n] = s->surround[i];
+        c->cand_surrounds[n++] = 1;
+    }
+    for (int64_t i = p_lo; i < p_seen; i++) {
+        c->cand[n] = s->list[i].k;
+        c->cand_surrounds[n++] = 0;
+    }
+    emit(s, x0, y0, 1, nearest_at(s, s_lo, top, p_lo, p_seen, x0 + 0.5, y0 + 0.5));
     c->tests = 0;
     const int exact = ht__pixel_coverage(c, x0, y0, c->cand, c->cand_surrounds, n);
     s->stats->aa_pixels++;
@@ -807,30 +823,8 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
      * rest, a polygon is tested for the centre (its winding number) only if
      * its box holds the centre and it is nearer than the best so far. */
     if (size == 1 && s->aa == 0 && !s->translucent) {
-        int32_t best = -1;
-        double best_key = INFINITY;
-        for (int64_t i = s_lo; i < s_hi; i++) {
-            const int32_t k = surround[i];
-            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (best < 0 || key < best_key || (key == best_key && k < best)) {
-                best = k;
-                best_key = key;
-            }
-        }
         stats->classification_tests += p_hi - p_lo;
-        for (int64_t i = p_lo; i < p_hi; i++) {
-            const item *it = &list[i];
-            if (it->x_max < cx || it->x_min > cx || it->y_max < cy || it->y_min > cy) continue;
-            const int32_t k = it->k;
-            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
-            stats->edge_tests += s->offsets[k + 1] - s->offsets[k];
-            if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
-                best = k;
-                best_key = key;
-            }
-        }
-        emit(s, x0, y0, 1, best);
+        emit(s, x0, y0, 1, nearest_at(s, s_lo, s_hi, p_lo, p_hi, cx, cy));
         return;
     }
 
@@ -861,35 +855,10 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         return;
     }
 
-    /* At pixel size: the polygon nearest at the pixel centre.  The square was
-     * classified against the centre itself, so every surrounder covers it and
-     * only polygons with an edge through it need their winding number.  (With
+    /* A pixel with translucent polygons: its layers at the centre.  (With
      * anti-aliasing the pixel may still be simple over its samples: below.) */
     if (size == 1 && s->aa == 0 && s->translucent) {
         pixel_layers(s, x0, y0, s_lo, top, p_lo, p_end);
-        return;
-    }
-    if (size == 1 && s->aa == 0) {
-        int32_t best = -1;
-        double best_key = INFINITY;
-        for (int64_t i = s_lo; i < top; i++) {
-            const int32_t k = surround[i];
-            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (best < 0 || key < best_key || (key == best_key && k < best)) {
-                best = k;
-                best_key = key;
-            }
-        }
-        for (int64_t i = p_lo; i < p_end; i++) {
-            const int32_t k = list[i].k;
-            const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
-            if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
-            if (ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], cx, cy) != 0) {
-                best = k;
-                best_key = key;
-            }
-        }
-        emit(s, x0, y0, 1, best);
         return;
     }
 

@@ -1,9 +1,26 @@
-"""Benchmark: the Warnock renderer against a vectorised numpy z-buffer.
+"""Benchmarks of halftone: ``python -m halftone.bench [PART] [options]``.
 
-Usage::
+Parts, each of which runs alone (``halftone bench PART --help`` lists its
+options); with no part, all three run, one after the other, writing into
+the same ``--out`` folder (default ``bench-out/``):
 
-    python -m halftone.bench [--sizes 512,2048] [--repeat 3] [--out DIR]
-                             [--scenes few_large,cubes,...] [--zbuffer-only]
+``core``     the renderer against a vectorised numpy z-buffer (below);
+``methods``  the three decision procedures with and without each of the
+             inherited-information devices (:mod:`halftone.bench_methods`);
+``aa``       run time against error of ``--aa`` and of outside renderers
+             (:mod:`halftone.bench_aa`).
+``all``      the three (the default); ``--quick`` makes each small.
+
+Plots need matplotlib (``pip install 'halftone[bench]'``; ``make bench``
+installs it); without it they are skipped with a note.
+
+The core benchmark::
+
+    python -m halftone.bench core [--sizes 512,2048] [--repeat 3] [--out DIR]
+                                  [--scenes few_large,cubes,...] [--zbuffer-only]
+
+(``python -m halftone.bench --sizes ...``, with core options and no part,
+still runs the core benchmark alone.)
 
 Every scene of :func:`halftone.bench_scenes.suite` is rendered at each size
 (square images), and ``mesh_100k`` also at 1024x1024.  For each scene and
@@ -36,8 +53,6 @@ The table is printed and written to ``--out`` (default ``bench-out/``) as
 from __future__ import annotations
 
 import argparse
-import csv
-import gc
 import json
 import math
 import os
@@ -48,6 +63,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from . import bench_common as bc
 from . import bench_scenes, zbuffer
 
 EXTRA = [("mesh_100k", 1024)]
@@ -63,20 +79,9 @@ COLUMNS = [
 ]
 
 
-def _timed(fn):
-    """Run fn() with the garbage collector out of the way; return
-    (result, seconds)."""
-    gc.collect()
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        t0 = time.perf_counter()
-        out = fn()
-        dt = time.perf_counter() - t0
-    finally:
-        if was:
-            gc.enable()
-    return out, dt
+_timed = bc.timed
+_fmt_ms = bc.fmt_ms
+_fmt = bc.fmt
 
 
 def _interior_mismatches(ids: np.ndarray, ref: np.ndarray) -> int:
@@ -91,16 +96,6 @@ def _interior_mismatches(ids: np.ndarray, ref: np.ndarray) -> int:
         for dx in (0, 1, 2):
             uniform &= p[dy:dy + H, dx:dx + W] == ref
     return int((diff & uniform).sum())
-
-
-def _fmt_ms(v) -> str:
-    return "n/a" if v is None else f"{v * 1000:.1f}"
-
-
-def _fmt(v, spec="") -> str:
-    if v is None:
-        return "n/a"
-    return format(v, spec)
 
 
 def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
@@ -201,15 +196,7 @@ def _table(rows: List[dict]) -> str:
             _fmt(r["ratio"], ".3f"), _fmt(r["agree"], ".6f"),
             _fmt(r["mismatch"]), _fmt(r["mis_int"]),
         ])
-    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h)
-              for i, h in enumerate(head)]
-    lines = ["  ".join(h.rjust(w) if i > 1 else h.ljust(w)
-                       for i, (h, w) in enumerate(zip(head, widths)))]
-    lines.append("  ".join("-" * w for w in widths))
-    for b in body:
-        lines.append("  ".join(c.rjust(w) if i > 1 else c.ljust(w)
-                               for i, (c, w) in enumerate(zip(b, widths))))
-    return "\n".join(lines)
+    return bc.text_table(head, body, left=2)
 
 
 def _zb_table(rows: List[dict]) -> str:
@@ -281,37 +268,36 @@ def _load_renderer():
     return (parse_scene, render, RenderOptions), load_scene
 
 
-def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="halftone bench",
-        description="Benchmark the Warnock renderer against a numpy "
-                    "z-buffer on the bench suite.")
+def add_core_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--sizes", default="512,2048",
                     help="comma-separated square image sizes "
                          "(default 512,2048; mesh_100k is also run at 1024)")
-    ap.add_argument("--repeat", type=int, default=3,
-                    help="repeats per measurement, best is kept (default 3)")
-    ap.add_argument("--out", default="bench-out",
-                    help="directory for bench.txt, bench.csv, summary.csv")
     ap.add_argument("--scenes", default=",".join(bench_scenes.SCENES),
                     help="comma-separated subset of the suite")
     ap.add_argument("--zbuffer-only", action="store_true",
                     help="time the z-buffer alone (no renderer needed)")
-    args = ap.parse_args(argv)
+
+
+def run_core(args, error=None) -> int:
+    """The core benchmark (renderer against the z-buffer)."""
+    def fail(msg):
+        if error is not None:
+            error(msg)
+        raise SystemExit(f"halftone bench core: {msg}")
 
     try:
         sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
     except ValueError:
-        ap.error(f"bad --sizes {args.sizes!r}")
+        fail(f"bad --sizes {args.sizes!r}")
     if not sizes or min(sizes) <= 0:
-        ap.error("--sizes must be positive integers")
+        fail("--sizes must be positive integers")
     if args.repeat < 1:
-        ap.error("--repeat must be >= 1")
-    names = [s.strip() for s in args.scenes.split(",") if s.strip()]
+        fail("--repeat must be >= 1")
+    names = bc.split_csv_arg(args.scenes)
     for n in names:
         if n not in bench_scenes.SCENES:
-            ap.error(f"unknown scene {n!r}; "
-                     f"choose from {', '.join(bench_scenes.SCENES)}")
+            fail(f"unknown scene {n!r}; "
+                 f"choose from {', '.join(bench_scenes.SCENES)}")
 
     renderer = load_scene = None
     if not args.zbuffer_only:
@@ -324,20 +310,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     jobs.sort(key=lambda j: (names.index(j[0]), j[1]))
 
     t_all = time.perf_counter()
-    # warm-up: one-time costs (library loading, first calls into numpy's
-    # loops) are not charged to the first scene measured
-    warm = bench_scenes.cubes(64, 64)
-    zbuffer.zbuffer_ids(warm)
-    if renderer is not None:
-        renderer[1](renderer[0](warm), renderer[2](width=64, height=64))
+    bc.warm_up(renderer=renderer is not None)
     rows = []
     for n, s in jobs:
-        print(f"... {n} {s}x{s}", file=sys.stderr, flush=True)
+        bc.progress(f"{n} {s}x{s}")
         rows.append(bench_one(n, s, args.repeat, renderer))
     load = None
     if "mesh_100k" in names:
-        print("... load_scene vs json.load (mesh_100k)", file=sys.stderr,
-              flush=True)
+        bc.progress("load_scene vs json.load (mesh_100k)")
         load = bench_load(args.repeat, load_scene)
     summary = _summary(rows, load)
     elapsed = time.perf_counter() - t_all
@@ -353,20 +333,115 @@ def main(argv: Optional[List[str]] = None) -> int:
     ]) + "\n"
     print(text, end="")
 
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "bench.txt"), "w") as f:
-        f.write(text)
-    with open(os.path.join(args.out, "bench.csv"), "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=COLUMNS)
-        wr.writeheader()
-        for r in rows:
-            wr.writerow({k: ("" if v is None else v) for k, v in r.items()})
-    with open(os.path.join(args.out, "summary.csv"), "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=["metric", "value", "target", "ok"])
-        wr.writeheader()
-        for s in summary:
-            wr.writerow({k: ("" if v is None else v) for k, v in s.items()})
+    bc.ensure_dir(args.out)
+    bc.write_text(os.path.join(args.out, "bench.txt"), text)
+    bc.write_csv(os.path.join(args.out, "bench.csv"), COLUMNS, rows)
+    bc.write_csv(os.path.join(args.out, "summary.csv"),
+                 ["metric", "value", "target", "ok"], summary)
     return 0
+
+
+PARTS = ("core", "methods", "aa")
+
+# --quick: each part small (a smoke run of a minute or so)
+_QUICK = {
+    "core": {"sizes": "512", "scenes": "few_large,cubes,mesh_10k"},
+    "methods": {"sizes": "256,512", "scenes": "few_large,cubes,mesh_1k,mesh_10k"},
+    "aa": {"scenes": "cubes,slivers,mesh_1k", "ref_factor": 32,
+           "scale_scenes": "cubes,mesh_1k"},
+}
+
+
+def _common(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="repeats per measurement, best is kept (default 3)")
+    ap.add_argument("--out", default="bench-out",
+                    help="directory for the tables, CSV files and plots "
+                         "(default bench-out/)")
+
+
+def _parsers():
+    from . import bench_aa, bench_methods
+    top = argparse.ArgumentParser(
+        prog="halftone bench",
+        description="Benchmarks of halftone.  PART is core (renderer against "
+                    "a numpy z-buffer), methods (the decision procedures and "
+                    "devices), aa (run time against error) or all (the "
+                    "default: the three in turn).",
+        epilog="halftone bench PART --help lists a part's options.")
+    sub = top.add_subparsers(dest="part", metavar="PART")
+    p = sub.add_parser("core", help="the renderer against a numpy z-buffer")
+    add_core_arguments(p)
+    _common(p)
+    p = sub.add_parser("methods", help="the three decision procedures and "
+                                       "the inherited-information devices")
+    bench_methods.add_arguments(p)
+    _common(p)
+    p = sub.add_parser("aa", help="run time against error: --aa and "
+                                  "outside renderers")
+    bench_aa.add_arguments(p)
+    _common(p)
+    p = sub.add_parser("all", help="core, methods and aa in turn (default)")
+    _common(p)
+    p.add_argument("--quick", action="store_true",
+                   help="small grids in every part (a smoke run)")
+    p.add_argument("--parts", default=",".join(PARTS),
+                   help="which parts, in order (default core,methods,aa)")
+    return top, sub
+
+
+def _part_args(sub, part: str, common, quick: bool):
+    """A part's options at their defaults, with the shared ones set."""
+    ns = sub.choices[part].parse_args([])
+    ns.repeat, ns.out = common.repeat, common.out
+    if quick:
+        for k, v in _QUICK[part].items():
+            setattr(ns, k, v)
+    return ns
+
+
+def run_part(part: str, args, error=None) -> int:
+    from . import bench_aa, bench_methods
+    if part == "core":
+        return run_core(args, error)
+    if part == "methods":
+        return bench_methods.run(args)
+    if part == "aa":
+        return bench_aa.run(args)
+    raise ValueError(part)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    top, sub = _parsers()
+    choices = set(sub.choices)
+    if not argv or (argv[0] not in choices
+                    and argv[0] not in ("-h", "--help")):
+        # no part named: all, unless the options are the core's (the
+        # benchmark's interface before it had parts)
+        ns, rest = sub.choices["all"].parse_known_args(argv)
+        if rest:
+            argv = ["core"] + argv
+        else:
+            argv = ["all"] + argv
+    args = top.parse_args(argv)
+    if args.part != "all":
+        return run_part(args.part, args, sub.choices[args.part].error)
+    parts = bc.split_csv_arg(args.parts)
+    for p in parts:
+        if p not in PARTS:
+            top.error(f"unknown part {p!r} in --parts")
+    t0 = time.perf_counter()
+    code = 0
+    for p in parts:
+        print(f"===== halftone bench {p} =====", flush=True)
+        code = max(code, run_part(p, _part_args(sub, p, args, args.quick),
+                                  sub.choices[p].error) or 0)
+        print(flush=True)
+    print(f"halftone bench: {', '.join(parts)} in "
+          f"{time.perf_counter() - t0:.1f} s; outputs in {args.out}/",
+          flush=True)
+    return code
 
 
 if __name__ == "__main__":

@@ -14,7 +14,8 @@ inherited-information devices switched off in turn
 ``Devices(one_edge_tags=False)``).  The configurations of one scene and
 size are run round-robin, ``--repeat`` rounds, so all see the same load;
 the best ``kernel + scan`` of ``stats["time_s"]`` is kept (a configuration
-stops repeating once its runs took ``--budget`` seconds).  Recorded: the
+stops repeating once its runs took ``--budget`` seconds; one whose runs are
+short, under 20 ms, runs up to 5 times a round).  Recorded: the
 squares visited, classification / edge / depth tests, the ``saved_by_*``
 counts, and whether the ids map equals the one of ``quad`` with every
 device on (fraction of equal pixels).
@@ -50,6 +51,8 @@ DEFAULT_SIZES = "256,512,1024,2048"
 DEFAULT_SCENES = "few_large,cubes,mesh_1k,mesh_10k,mesh_100k"
 METHODS = ("quad", "edge", "scanline")
 DEVICE_CONFIGS = ("all", "no_three_part_list", "no_shelving", "no_one_edge_tags")
+RUNS_PER_ROUND = 5
+ROUND_S = 0.02
 
 COLUMNS = [
     "scene", "size", "polygons", "method", "devices", "runs", "skipped",
@@ -110,16 +113,26 @@ def bench_cell(name: str, size: int, methods, configs, repeat: int,
                 continue
             opts = RenderOptions(method=m, devices=_devices(c), mode="flat",
                                  threads=1)
+            first = row["runs"] == 0
+            # a short run is repeated within the round (up to
+            # RUNS_PER_ROUND times, or ROUND_S seconds): the best of a few
+            # millisecond-long runs says more than one of them
             try:
                 result, dt = bc.timed(lambda: render(scene, opts))
+                in_round = [(result, dt)]
+                while len(in_round) < RUNS_PER_ROUND and \
+                        sum(t for _, t in in_round) < ROUND_S:
+                    in_round.append(bc.timed(lambda: render(scene, opts)))
             except Exception as e:     # report, do not stop the benchmark
                 row["skipped"] = f"failed: {type(e).__name__}: {e}"
                 continue
-            spent[key] += dt
-            row["runs"] += 1
-            for k, v in bc.render_measures(result, dt).items():
-                best[key].add(k, v)
-            if rnd == 0:
+            for res, t in in_round:
+                spent[key] += t
+                row["runs"] += 1
+                for k, v in bc.render_measures(res, t).items():
+                    best[key].add(k, v)
+            del in_round
+            if first:
                 st = result.stats
                 row["squares"] = int(sum(st.get("squares_per_level", [])))
                 for k in ("classification_tests", "edge_tests", "depth_tests",

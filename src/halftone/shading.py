@@ -171,21 +171,6 @@ def _shape(image: np.ndarray, height: int, width: int, gray: bool) -> np.ndarray
     return image.reshape(height, width) if gray else image.reshape(height, width, 3)
 
 
-def _surface_points(screen: ScreenPolygons, flat: np.ndarray, ids: np.ndarray, width: int):
-    """View-space (x, y, z) of each seen pixel centre, from the depth key planes."""
-    view = screen.view
-    sx = (flat % width) + 0.5
-    sy = (flat // width) + 0.5
-    planes = screen.kernel.planes
-    key = planes[ids, 0] * sx + planes[ids, 1] * sy + planes[ids, 2]
-    p = view.ax * sx + view.bx
-    q = view.ay * sy + view.by
-    if view.perspective:
-        zv = -1.0 / key
-        return p * zv, q * zv, zv
-    return p, q, key
-
-
 def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarray:
     """Each screen polygon's own colour, and the background last."""
     rgb = np.concatenate([scene.colors[screen.source_index], scene.background[None, :]])
@@ -211,9 +196,5 @@ def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polyg
     if mode == "lines":
         raise ValueError("lines mode draws the display file's points; it has nothing to anti-alias")
     model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
-    values = model.table[polygons].copy()
-    varies = np.flatnonzero(model.varies[polygons])
-    if len(varies):
-        values[varies] = model.evaluate(pixels[varies], polygons[varies], width)
-    return np.clip(values, 0.0, 1.0)
+    return model.values(pixels, polygons, width)
 
