@@ -99,11 +99,16 @@ static int32_t seen_at(const ht__coverage *c, const int32_t *cand, const uint8_t
 
 /* --- Samples ------------------------------------------------------------- */
 
+static int exact_square(ht__coverage *c, double x0, double y0, double size,
+                        const int32_t *cand, const uint8_t *surrounds, int n);
+
 static void sample_square(ht__coverage *c, double x0, double y0, double size, double sample,
                           const int32_t *cand, const uint8_t *surrounds, int n, int depth)
 {
     const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size;
-    const double h = 0.5 * size - 0.5 * sample;  /* the square its samples span */
+    const int exact = c->aa == HT_AA_EXACT;
+    /* the square its samples span; exact areas: all of it */
+    const double h = exact ? 0.5 * size : 0.5 * size - 0.5 * sample;
     int32_t *sub = c->stack + (size_t)depth * c->n_polygons;
     uint8_t *sub_s = c->stack_surrounds + (size_t)depth * c->n_polygons;
     int m = 0, n_surround = 0;
@@ -152,7 +157,13 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
             return;
         }
     }
+    /* Exact: the slabs, once few polygons or a small square are left (so
+     * that few lines cross it); a square too full for them is split again,
+     * and at the smallest size sampled at its centre (counted). */
+    if (exact && (m <= 4 || size <= 0.25) && exact_square(c, x0, y0, size, sub, sub_s, m))
+        return;
     if (size <= sample) {
+        if (exact) c->fallbacks++;
         add(c, seen_at(c, sub, sub_s, m, cx, cy), size * size);
         return;
     }
@@ -172,14 +183,15 @@ static int cmp_double(const void *p, const void *q)
 }
 
 /* Returns 0 when the pixel holds more lines than the scratch has room for. */
-static int exact_pixel(ht__coverage *c, int32_t px, int32_t py,
-                       const int32_t *cand, const uint8_t *surrounds, int n)
+static int exact_square(ht__coverage *c, double x0, double y0, double size,
+                        const int32_t *cand, const uint8_t *surrounds, int n)
 {
-    const double x0 = px, x1 = px + 1.0, y0 = py, y1 = py + 1.0;
+    if (n > c->max_exact_candidates) return 0;
+    const double x1 = x0 + size, y1 = y0 + size, half = 0.5 * size;
     ht__line *lines = c->lines;
     double *events = c->events;
     int n_lines = 0, n_events = 0;
-    const double cx = px + 0.5, cy = py + 0.5;
+    const double cx = x0 + half, cy = y0 + half;
 
     /* The pixel's top and bottom */
     lines[n_lines++] = (ht__line){0, y0, x0, x1};
@@ -197,7 +209,7 @@ static int exact_pixel(ht__coverage *c, int32_t px, int32_t py,
             if (xh >= x0 && xl <= x1 && yh >= y0 && yl <= y1) {
                 const double ex = bx - ax, ey = by - ay;
                 /* the pixel's corners are not all on one side of the edge */
-                if (fabs(ex * (cy - ay) - ey * (cx - ax)) <= (0.5 + HT_SQUARE_MARGIN) * (fabs(ex) + fabs(ey))) {
+                if (fabs(ex * (cy - ay) - ey * (cx - ax)) <= (half + HT_SQUARE_MARGIN) * (fabs(ex) + fabs(ey))) {
                     if (xl > x0 && xl < x1 && n_events < c->max_events) events[n_events++] = xl;
                     if (xh > x0 && xh < x1 && n_events < c->max_events) events[n_events++] = xh;
                     if (ex != 0) {  /* a vertical edge only bounds slabs */
@@ -218,7 +230,7 @@ static int exact_pixel(ht__coverage *c, int32_t px, int32_t py,
         for (int j = i + 1; j < n; j++) {
             const double *pi = c->planes + 3 * (size_t)cand[i], *pj = c->planes + 3 * (size_t)cand[j];
             const double da = pj[0] - pi[0], db = pj[1] - pi[1], dc = pj[2] - pi[2];
-            const double mid = da * cx + db * cy + dc, reach = 0.5 * (fabs(da) + fabs(db));
+            const double mid = da * cx + db * cy + dc, reach = half * (fabs(da) + fabs(db));
             if (!(fabs(mid) <= reach) || (da == 0 && db == 0)) continue;
             if (db != 0) {
                 if (n_lines >= c->max_lines) return 0;
@@ -229,13 +241,17 @@ static int exact_pixel(ht__coverage *c, int32_t px, int32_t py,
             }
         }
     }
-    /* Every crossing of two lines inside the pixel */
+    /* Every crossing of two lines inside the square, where both exist (an
+     * edge only over its own x-range; the top, bottom and lines of
+     * intersection everywhere): that keeps the slabs few when many small
+     * polygons' edges share the square. */
     for (int i = 0; i < n_lines; i++) {
         for (int j = i + 1; j < n_lines; j++) {
             const double da = lines[i].a - lines[j].a;
             if (da == 0) continue;
             const double x = (lines[j].b - lines[i].b) / da;
-            if (x > x0 && x < x1) {
+            if (x > x0 && x < x1 && x >= lines[i].x_lo && x <= lines[i].x_hi
+                && x >= lines[j].x_lo && x <= lines[j].x_hi) {
                 if (n_events >= c->max_events) return 0;
                 events[n_events++] = x;
             }
@@ -271,12 +287,9 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
                        const int32_t *cand, const uint8_t *surrounds, int n)
 {
     c->n_acc = 0;
-    if (c->aa == HT_AA_EXACT && n <= c->max_exact_candidates
-        && exact_pixel(c, px, py, cand, surrounds, n))
-        return 1;
-    c->n_acc = 0;
+    c->fallbacks = 0;
     const int levels = c->aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : c->aa;
     const double sample = ldexp(1.0, -levels);
     sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
-    return c->aa != HT_AA_EXACT;  /* 0: exact fell back to samples */
+    return c->fallbacks == 0;  /* 0: exact had to sample somewhere */
 }

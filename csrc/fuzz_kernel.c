@@ -185,7 +185,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     options.one_edge_tags = (o >> 4) & 1;
     options.three_part_list = (o >> 5) & 1;
     options.aa = aa % 4 != 0 ? 0 : (aa >> 2) % 12 == 11 ? HT_AA_EXACT : (int32_t)((aa >> 2) % 12) - 1;
-    if (options.aa > 3 && (int64_t)options.width * options.height > 256) options.aa = 3;  /* 4^aa samples a pixel */
+    if (options.aa > 3 && (int64_t)options.width * options.height > 64) options.aa = 3;  /* 4^aa samples a pixel */
     options.threads = 1 + (int32_t)(take(&r, 1) % 4);
     if (o >> 6 == 3) options.threads = (int32_t)take(&r, 1) % 80 - 8;
 
@@ -282,6 +282,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         free(out.segments);
         free(out.fragments);
         free(scratch);
+    }
+
+    if (scratch_size == 0 || capacity <= 0) {  /* refused options: ht_subdivide must refuse them too */
+        uint8_t scratch[64];
+        ht_entry entry;
+        ht_display_file out;
+        memset(&out, 0, sizeof out);
+        out.entries = &entry;
+        out.entries_capacity = 1;
+        const int status = ht_subdivide(&polygons, &options, scratch, sizeof scratch, &out, NULL);
+        if (status == HT_OK) fail("ht_subdivide accepted what ht_subdivide_scratch_size refused");
+        statuses[status >= HT_OK && status <= HT_ERR_TILING ? status : HT_ERR_ARGUMENT]++;
     }
 
     scan_made_up(&r);

@@ -95,6 +95,7 @@ typedef struct ht__coverage {
     double *ys;                  /* [HT_AA_MAX_LINES]                              */
     int max_exact_candidates;
     int64_t tests;
+    int64_t fallbacks;           /* sub-squares exact had to sample (this pixel) */
 } ht__coverage;
 
 /* Bytes of scratch a coverage context needs (0 without anti-aliasing). */

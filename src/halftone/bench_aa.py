@@ -160,13 +160,29 @@ class HalftoneWorker:
         self.proc.start()
         child.close()
         self.conn = parent
-        if not parent.poll(self.start_timeout):
+        if not self._wait(self.start_timeout):
             self._kill()
             raise RuntimeError("halftone worker did not start")
         kind, info = parent.recv()
         if kind != "ready":
             self._kill()
             raise RuntimeError(f"halftone worker failed: {info}")
+
+    def _wait(self, timeout: float) -> bool:
+        """Wait for an answer; False on time-out.  A child that died is
+        an error at once, not a time-out."""
+        end = time.perf_counter() + timeout
+        while True:
+            left = end - time.perf_counter()
+            if self.conn.poll(max(0.0, min(0.25, left))):
+                return True
+            if not self.proc.is_alive():
+                if self.conn.poll(0):
+                    return True
+                raise RuntimeError(f"halftone worker died (exit code "
+                                   f"{self.proc.exitcode})")
+            if left <= 0:
+                return False
 
     def _kill(self):
         if self.proc is not None:
@@ -182,14 +198,14 @@ class HalftoneWorker:
             if self.proc is None:
                 self._start()
             self.conn.send((method, aa, width, height, repeat, budget))
-            if self.conn.poll(timeout + budget):
+            if self._wait(timeout + budget):
                 return self.conn.recv()
         except (EOFError, OSError, RuntimeError) as e:
             self._kill()
             return ("error", f"worker: {type(e).__name__}: {e}")
         self._kill()
-        return ("timeout", f"a run took more than about {timeout:g} s "
-                           f"(stopped)")
+        return ("timeout", f"no answer in {timeout + budget:g} s: a run "
+                           f"takes over about {timeout:g} s (stopped)")
 
     def close(self):
         if self.proc is not None:
@@ -602,6 +618,7 @@ def plot(rows: List[dict], out: str) -> Optional[str]:
     plt = bc.pyplot("bench aa")
     if plt is None:
         return None
+    from matplotlib.ticker import NullFormatter
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
     ncol = min(4, len(scenes)) or 1
     nrow = (len(scenes) + ncol - 1) // ncol or 1
@@ -627,8 +644,14 @@ def plot(rows: List[dict], out: str) -> Optional[str]:
                             xytext=(2, 2), textcoords="offset points")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         npoly = next((r["polygons"] for r in rows if r["scene"] == sc), "?")
-        ax.set_title(f"{sc} ({npoly} polygons)", fontsize=9)
+        gone = sorted({f"{r['renderer'][9:]} {r['setting']}" for r in rows
+                       if r["scene"] == sc and r["status"] == "timeout"})
+        ax.set_title(f"{sc} ({npoly} polygons)"
+                     + (f"\ntimed out: {', '.join(gone)}" if gone else ""),
+                     fontsize=9)
         ax.set_xlabel("RMS error, levels of 255")
         ax.set_ylabel("time, ms")
         ax.grid(True, which="both", alpha=0.3)

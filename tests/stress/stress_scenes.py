@@ -211,8 +211,7 @@ def edge_on():
         a, b = rng.normal(size=3), rng.normal(size=3)
         pts = [eye + s * a + t * b for s, t in rng.uniform(-3, 3, (4, 2))]
         n = np.cross(a, b)
-        # keep them convex-ish and in front: a triangle from three of the points, pushed forward
-        tri = np.array([eye + (p - eye) * 1.0 for p in pts[:3]])
+        tri = np.array(pts[:3])  # in a plane through the eye; the near plane cuts what is behind
         polys.append(tri)
         # nearly edge-on: tilted by 1e-7 out of the plane through the eye
         polys.append(tri + np.outer([0, 1e-7, -1e-7], n / np.linalg.norm(n)))

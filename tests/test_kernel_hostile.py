@@ -1,0 +1,83 @@
+"""The C kernel on hostile arrays, through its Python entry points.
+
+Each case here was found by the fuzz target (csrc/fuzz_kernel.c, `make fuzz`)
+under AddressSanitizer and UBSan; under `make sanitize` this file runs against
+the sanitized build, so a regression shows as a sanitizer report.
+"""
+import numpy as np
+import pytest
+
+from halftone import kernel
+from halftone.errors import KernelError
+from halftone.kernel import KernelPolygons
+
+INT64_MIN = np.iinfo(np.int64).min
+INT64_MAX = np.iinfo(np.int64).max
+
+
+def polygons(xy, offsets, planes=None):
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    offsets = np.asarray(offsets, dtype=np.int64)
+    if planes is None:
+        planes = np.tile([0.0, 0.0, 1.0], (len(offsets) - 1, 1))
+    return KernelPolygons(xy=xy, offsets=offsets, planes=np.asarray(planes, dtype=np.float64))
+
+
+SQUARE = [(1, 1), (9, 1), (9, 9), (1, 9)] * 5  # 20 vertices
+
+
+@pytest.mark.parametrize("offsets", [[17, INT64_MIN], [0, INT64_MIN], [INT64_MAX, 3], [5, 7], [-1, 3], [0, 21]])
+def test_classify_and_winding_refuse_offsets_out_of_range(offsets):
+    # [17, INT64_MIN]: the range check computed end - begin, which overflowed
+    # (undefined), passed, and ht_winding read before the start of xy.
+    p = polygons(SQUARE, offsets)
+    with pytest.raises(IndexError):
+        kernel.classify(p, 0, 0.0, 0.0, 4.0)
+    assert kernel.winding(p, 0, 5.0, 5.0) == 0
+
+
+@pytest.mark.parametrize("method", sorted(kernel.METHODS))
+@pytest.mark.parametrize("offsets", [[0, 3, INT64_MIN], [0, 3, INT64_MAX], [0, 4, 2], [0, 2, 8], [1, 4]])
+def test_subdivide_refuses_offsets_out_of_range(offsets, method):
+    # [0, 3, INT64_MIN]: end - begin overflowed in the check of the offsets.
+    p = polygons(SQUARE, offsets)
+    with pytest.raises(KernelError, match="offsets"):
+        kernel.subdivide(p, 16, 16, method=method)
+
+
+@pytest.mark.parametrize("method", sorted(kernel.METHODS))
+def test_edge_with_a_tiny_rise_and_a_huge_run(method):
+    # An edge from (0, 20) to (1e300, 20 + 1e-10): its dx/dy overflows to
+    # infinity.  The edge method wrote that into a segment of the display
+    # file, which the scanner then refused (HT_ERR_TILING: a failed render).
+    # Such vertices reach the kernel from a polygon cut at a tiny near plane.
+    p = polygons([(0, 20), (1e300, 20 + 1e-10), (0, 40)], [0, 3])
+    d = kernel.subdivide(p, 64, 64, method=method)
+    ids = kernel.scan(d.entries, 64, 64, d.segments)
+    rows = np.arange(64)[:, None] + 0.5
+    inside = (rows > 20) & (rows < 40) & np.ones((1, 64), dtype=bool)  # the triangle, over the image
+    assert (ids == np.where(inside, 0, -1)).all()
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_python_refuses_non_finite_arrays_before_the_kernel(bad):
+    xy = np.array(SQUARE[:4], dtype=np.float64)
+    for field in ("xy", "planes"):
+        arrays = {"xy": xy.copy(), "offsets": np.array([0, 4]), "planes": np.array([[0.0, 0.0, 1.0]])}
+        arrays[field].flat[1] = bad
+        p = KernelPolygons(**arrays)
+        for call in (lambda: kernel.subdivide(p, 8, 8), lambda: kernel.classify(p, 0, 0, 0, 1),
+                     lambda: kernel.winding(p, 0, 0.5, 0.5)):
+            with pytest.raises(ValueError, match="finite"):
+                call()
+
+
+def test_huge_finite_values_give_a_status_not_a_crash():
+    # Coordinates and planes near the top of the float range: products
+    # overflow to infinity inside the kernel, which must still tile the image.
+    p = polygons([(-1e308, -1e308), (1e308, -1e308), (1e308, 1e308), (-1e308, 1e308), (3, 3), (60, 10), (20, 50)],
+                 [0, 4, 7], planes=[[1e300, -1e300, 1e300], [0.0, 0.0, 1.0]])
+    for method in sorted(kernel.METHODS):
+        d = kernel.subdivide(p, 64, 64, method=method)
+        ids = kernel.scan(d.entries, 64, 64, d.segments)
+        assert ids.shape == (64, 64) and set(np.unique(ids)) <= {-1, 0, 1}

@@ -1,0 +1,69 @@
+"""Peak memory of a render stays under the bound README documents (src/halftone/memory.py).
+
+    peak <= 160 P + 200 V + 200 (T + 1) N + 4 MiB   (+ 120 P + 600 N with anti-aliasing)
+
+for P pixels, V vertices, N polygons and T kernel threads, checked on the
+benchmark's scenes and on random ones, with every method, threads and aa.
+"""
+import os
+
+import pytest
+
+from halftone import bench_scenes
+from halftone.memory import memory_bound, peak_memory_bytes, peak_rss_bytes, scene_size
+from halftone.render import RenderOptions
+from random_scenes import random_scene
+
+CASES = [(name, size) for name in ("few_large", "cubes", "mesh_1k", "mesh_10k") for size in (128, 512)]
+
+
+def check(data, options=RenderOptions(), threads=1, aa=False):
+    pixels, vertices, polygons = scene_size(data)
+    peak = peak_memory_bytes(data, options)
+    bound = memory_bound(pixels, vertices, polygons, threads=threads, aa=aa)
+    assert 0 < peak <= bound, f"peak {peak / 2**20:.1f} MiB over the bound {bound / 2**20:.1f} MiB"
+    return peak
+
+
+@pytest.mark.parametrize("name, size", CASES)
+def test_benchmark_scenes_stay_under_the_bound(name, size):
+    data = getattr(bench_scenes, name)(size, size)
+    for method in ("quad", "edge", "scanline"):
+        check(data, RenderOptions(method=method))
+
+
+def test_a_hundred_thousand_triangles_stay_under_the_bound():
+    check(bench_scenes.mesh_100k(64, 64))
+
+
+@pytest.mark.parametrize("seed, n, width, height", [(1, 50, 300, 200), (2, 3000, 64, 64), (3, 300, 2048, 64)])
+def test_random_scenes_stay_under_the_bound(seed, n, width, height):
+    check(random_scene(seed, n_polygons=n, width=width, height=height))
+
+
+@pytest.mark.parametrize("threads", [2, 4])
+def test_threads_stay_under_the_bound(threads):
+    check(bench_scenes.mesh_10k(256, 256), RenderOptions(threads=threads), threads=threads)
+
+
+@pytest.mark.parametrize("aa", [2, "exact"])
+def test_anti_aliasing_stays_under_the_bound(aa):
+    check(bench_scenes.few_large(256, 256), RenderOptions(aa=aa), aa=True)
+    check(bench_scenes.mesh_1k(256, 256), RenderOptions(aa=aa), aa=True)
+
+
+def test_peak_grows_with_the_picture_and_is_steady():
+    small, large = bench_scenes.few_large(256, 256), bench_scenes.few_large(1024, 1024)
+    a, b = peak_memory_bytes(small), peak_memory_bytes(large)
+    assert peak_memory_bytes(small) == pytest.approx(a, rel=1e-3)  # a few bytes of interpreter state at most
+    assert 8 * a < b < 32 * a  # 16 times the pixels
+
+
+def test_resident_memory_stays_under_what_was_allocated():
+    # Measured without sanitizers (under `make sanitize` their shadow memory and
+    # quarantine would count): the child imports the ordinary build.
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("LD_PRELOAD", "PYTHONPATH", "ASAN_OPTIONS", "UBSAN_OPTIONS")}
+    data = bench_scenes.few_large(512, 512)
+    rss = peak_rss_bytes(data, env=env)
+    assert 0 < rss <= peak_memory_bytes(data)
