@@ -81,12 +81,16 @@ static void add(ht__coverage *c, int32_t polygon, double area)
 /* The polygon seen at (x, y) among the candidates (-1: none); `inside` says
  * which are known to cover the point (surrounders), the rest are tested. */
 static int32_t seen_at(const ht__coverage *c, const int32_t *cand, const uint8_t *surrounds,
-                       int n, double x, double y)
+                       int n, double x, double y, const double *boxes)
 {
     int32_t best = -1;
     double best_key = INFINITY;
     for (int i = 0; i < n; i++) {
         const int32_t k = cand[i];
+        if (boxes && !surrounds[i]) {  /* outside its box: not inside it */
+            const double *bb = boxes + 4 * i;
+            if (x < bb[0] || x > bb[2] || y < bb[1] || y > bb[3]) continue;
+        }
         const double key = key_at(c, k, x, y);
         if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
         if (surrounds[i] || ht__winding(c->xy, c->offsets[k], c->offsets[k + 1], x, y) != 0) {
@@ -164,7 +168,7 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
         return;
     if (size <= sample) {
         if (exact) c->fallbacks++;
-        add(c, seen_at(c, sub, sub_s, m, cx, cy), size * size);
+        add(c, seen_at(c, sub, sub_s, m, cx, cy, NULL), size * size);
         return;
     }
     const double half = 0.5 * size;
@@ -187,6 +191,9 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
                         const int32_t *cand, const uint8_t *surrounds, int n)
 {
     if (n > c->max_exact_candidates) return 0;
+    double boxes[4 * HT_AA_MAX_EXACT_CANDIDATES];
+    for (int i = 0; i < n; i++)
+        if (!surrounds[i]) ht__bbox(c->xy, c->offsets[cand[i]], c->offsets[cand[i] + 1], boxes + 4 * i);
     const double x1 = x0 + size, y1 = y0 + size, half = 0.5 * size;
     ht__line *lines = c->lines;
     double *events = c->events;
@@ -276,7 +283,7 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
         for (int i = 0; i + 1 < n_ys; i++) {
             const double height = ys[i + 1] - ys[i];
             if (!(height > 0)) continue;
-            const int32_t k = seen_at(c, cand, surrounds, n, xm, 0.5 * (ys[i] + ys[i + 1]));
+            const int32_t k = seen_at(c, cand, surrounds, n, xm, 0.5 * (ys[i] + ys[i + 1]), boxes);
             add(c, k, (xb - xa) * height);
         }
     }
@@ -290,6 +297,13 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
     c->fallbacks = 0;
     const int levels = c->aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : c->aa;
     const double sample = ldexp(1.0, -levels);
+    if (c->aa == HT_AA_EXACT && n > 2 * c->max_exact_candidates) {
+        /* more polygons in one pixel than slabs can afford: 16 x 16 samples */
+        c->aa = HT_AA_EXACT_FALLBACK;
+        sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+        c->aa = HT_AA_EXACT;
+        return 0;
+    }
     sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
     return c->fallbacks == 0;  /* 0: exact had to sample somewhere */
 }
