@@ -75,7 +75,7 @@ COLUMNS = [
     "scene", "width", "height", "polygons",
     "geometry_s", "kernel_s", "scan_s", "squares", "classification_tests",
     "zbuffer_s", "zb_transform_s", "zb_setup_s", "zb_raster_s",
-    "zb_resolve_s", "ratio", "agree", "mismatch", "mis_int",
+    "zb_resolve_s", "ratio", "agree", "mismatch", "mis_int", "peak_mib", "bound_mib",
 ]
 
 
@@ -154,6 +154,12 @@ def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
             row["mis_int"] = _interior_mismatches(ids, zb_ids)
         else:
             row["agree"] = 0.0
+        # Peak memory of one render (tracemalloc: independent of the machine's
+        # load) against the documented bound (memory.py, README).
+        from halftone.memory import memory_bound, peak_memory_bytes, scene_size
+
+        row["peak_mib"] = peak_memory_bytes(scene) / 2 ** 20
+        row["bound_mib"] = memory_bound(*scene_size(scene)) / 2 ** 20
     return row
 
 
@@ -185,7 +191,7 @@ def bench_load(repeat: int, load_scene, size: int = 1024) -> dict:
 def _table(rows: List[dict]) -> str:
     head = ["scene", "size", "polys", "geom ms", "kernel ms", "scan ms",
             "squares", "class tests", "zbuf ms", "ratio", "agree",
-            "mismatch", "mis_int"]
+            "mismatch", "mis_int", "peak MiB", "bound MiB"]
     body = []
     for r in rows:
         body.append([
@@ -195,6 +201,7 @@ def _table(rows: List[dict]) -> str:
             _fmt(r["classification_tests"]), _fmt_ms(r["zbuffer_s"]),
             _fmt(r["ratio"], ".3f"), _fmt(r["agree"], ".6f"),
             _fmt(r["mismatch"]), _fmt(r["mis_int"]),
+            _fmt(r.get("peak_mib"), ".1f"), _fmt(r.get("bound_mib"), ".1f"),
         ])
     return bc.text_table(head, body, left=2)
 
