@@ -14,6 +14,7 @@ out/`` gives ``out/cubes.png`` (and ``cubes.npy``, ``cubes.json`` in the
 """
 from __future__ import annotations
 
+import abc
 import io
 import json
 import os
@@ -280,7 +281,7 @@ class BatchResult:
         return f"{text}; {total} scene{'s' if total != 1 else ''} in {self.seconds:.2f} s"
 
 
-class Executor:
+class Executor(abc.ABC):
     """Runs render work somewhere and yields ``(job, Rendered or Failure, seconds)``
     in the order the work finishes.  ``stop()`` ends the taking of new jobs."""
 
@@ -290,8 +291,9 @@ class Executor:
     def stop(self) -> None:
         self.stopped = True
 
+    @abc.abstractmethod
     def results(self, jobs: Iterable[Job], options: RenderOptions) -> Iterator[tuple]:
-        raise NotImplementedError
+        """Yield (job, Rendered or Failure, seconds) as each job finishes."""
 
     def close(self) -> None:
         pass

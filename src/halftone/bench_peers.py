@@ -32,6 +32,7 @@ so the same pixel shows the same point of the view plane in all of them.
 
 from __future__ import annotations
 
+import abc
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -65,7 +66,7 @@ def _flat_tris(zs: zbuffer.ZScene, colors: np.ndarray):
     return tris, colors[zs.tri_poly]
 
 
-class Peer:
+class Peer(abc.ABC):
     """One outside renderer; subclasses fill in the three methods."""
 
     name = "peer"
@@ -78,13 +79,13 @@ class Peer:
         """Why ``setting`` cannot run here (None: it can)."""
         return self.unavailable
 
+    @abc.abstractmethod
     def prepare(self, scene: dict, colors: np.ndarray):
         """Untimed per-scene set-up; returns the state ``render`` needs."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def render(self, state, setting: str) -> np.ndarray:
         """The timed picture: float64 (H, W, 3) in [0, 1]."""
-        raise NotImplementedError
 
     def release(self, state) -> None:
         pass
