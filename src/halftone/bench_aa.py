@@ -781,12 +781,7 @@ def run(args) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="halftone bench aa",
-                                 description=__doc__.split("\n\n")[0])
-    add_arguments(ap)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--out", default="bench-out")
-    return run(ap.parse_args(argv))
+    return bc.part_main("halftone bench aa", __doc__, add_arguments, run, argv)
 
 
 if __name__ == "__main__":

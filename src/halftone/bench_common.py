@@ -201,3 +201,17 @@ def warm_up(renderer: bool = True) -> None:
 
 def split_csv_arg(text: str) -> List[str]:
     return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def part_main(prog: str, doc: str, add_arguments: Callable, run: Callable,
+              argv: Optional[List[str]] = None) -> int:
+    """The command line of one bench part run on its own: its arguments, then
+    --repeat and --out, then ``run(args)``."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog=prog, description=doc.split("\n\n")[0])
+    add_arguments(ap)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default="bench-out")
+    return run(ap.parse_args(argv))
+
