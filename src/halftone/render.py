@@ -73,9 +73,12 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     translucent = translucent_polygons(scene, screen, options.mode)
-    entries, segments, fragments, sub, layers = kernel.subdivide(
-        screen.kernel, width, height, method=options.method, devices=options.devices,
-        threads=options.threads, aa=options.aa, translucent=translucent)
+    try:
+        entries, segments, fragments, sub, layers = kernel.subdivide(
+            screen.kernel, width, height, method=options.method, devices=options.devices,
+            threads=options.threads, aa=options.aa, translucent=translucent)
+    except ValueError as e:  # options this scene cannot take: say which scene
+        raise ValueError(f"{scene.source}: {e}") from None
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
