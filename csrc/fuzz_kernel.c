@@ -6,7 +6,8 @@
  * boundaries, wrong offsets), options (every method, device, aa and thread
  * setting, and out-of-range ones), scratch and output sizes (exact, one
  * short), then ht_scan on what came back and on a hand-made display file, and
- * ht_classify and ht_winding with any polygon number.  The kernel must return
+ * ht_classify and ht_winding with any polygon number, and
+ * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra.  The kernel must return
  * a status, never crash, hang or read out of bounds (every buffer is a
  * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
  * and an HT_OK display file must scan to ids in -1 .. n_polygons - 1.
@@ -165,6 +166,85 @@ static void scan_made_up(reader *r)
     free(d.segments);
 }
 
+/* ht_hidden_back_faces on the polygons lifted to 3-D (offsets as they are,
+ * corrupt or not), and on tetrahedra sharing the input's points, some faces
+ * flipped, so that closed surfaces are met too. */
+static void check_back_faces(const ht_back_faces_input *in)
+{
+    const size_t size = ht_back_faces_scratch_size(in->n_polygons, in->n_vertices);
+    if (size == 0) return;
+    void *scratch = xmalloc(size);
+    uint8_t *hidden = xmalloc((size_t)in->n_polygons + 1);
+    int64_t count = -1;
+    const int status = ht_hidden_back_faces(in, scratch, size, hidden, &count);
+    if (status < HT_OK || status > HT_ERR_TILING) fail("ht_hidden_back_faces: status out of range");
+    if (status == HT_OK) {
+        int64_t marked = 0;
+        for (int64_t k = 0; k < in->n_polygons; k++) marked += hidden[k] != 0;
+        if (marked != count) fail("ht_hidden_back_faces: count disagrees with the flags");
+    }
+    if (size > 1 && ht_hidden_back_faces(in, scratch, size - 1, hidden, &count) != HT_ERR_SCRATCH)
+        fail("ht_hidden_back_faces took too little scratch");
+    free(hidden);
+    free(scratch);
+}
+
+static void back_faces(reader *r, const double *xy, const int64_t *offsets, int64_t n, int64_t nv,
+                       int32_t side, int hostile)
+{
+    ht_back_faces_input in;
+    memset(&in, 0, sizeof in);
+    for (int d = 0; d < 3; d++) {
+        in.eye[d] = take_double(r, side, hostile);
+        in.forward[d] = take_double(r, side, 0);
+    }
+    in.near = take_double(r, side, hostile);
+    in.perspective = (int32_t)(take(r, 1) & 1);
+
+    double *xyz = xmalloc((size_t)nv * 3 * sizeof *xyz);
+    for (int64_t i = 0; i < nv; i++) {
+        xyz[3 * i] = xy[2 * i];
+        xyz[3 * i + 1] = xy[2 * i + 1];
+        xyz[3 * i + 2] = take_double(r, side, hostile);
+    }
+    in.n_polygons = n;
+    in.n_vertices = nv;
+    in.xyz = xyz;
+    in.offsets = offsets;
+    check_back_faces(&in);
+    free(xyz);
+
+    /* Tetrahedra: four points each from the input, faces outward or flipped */
+    enum { MAX_TETRA = 6 };
+    static const int face[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+    const int n_tetra = 1 + (int)(take(r, 1) % MAX_TETRA);
+    double points[MAX_TETRA * 4][3];
+    double corners[MAX_TETRA * 4 * 3][3];
+    int64_t tetra_offsets[MAX_TETRA * 4 + 1];
+    uint8_t opaque[MAX_TETRA * 4];
+    for (int i = 0; i < 4 * n_tetra; i++)
+        for (int d = 0; d < 3; d++)
+            points[i][d] = take(r, 1) % 4 == 0 && i > 0 ? points[i - 1][d] : take_double(r, side, hostile);
+    const uint8_t flips = (uint8_t)take(r, 1);
+    int64_t at = 0;
+    for (int f = 0; f < 4 * n_tetra; f++) {
+        const int t = f / 4, flip = (flips >> (f % 8)) & 1 && flips % 3 == 0;
+        tetra_offsets[f] = at;
+        for (int c = 0; c < 3; c++) {
+            const int v = face[f % 4][flip ? 2 - c : c];
+            memcpy(corners[at++], points[4 * t + v], sizeof corners[0]);
+        }
+        opaque[f] = take(r, 1) % 8 != 0;
+    }
+    tetra_offsets[4 * n_tetra] = at;
+    in.n_polygons = 4 * n_tetra;
+    in.n_vertices = at;
+    in.xyz = &corners[0][0];
+    in.offsets = tetra_offsets;
+    in.opaque = take(r, 1) % 2 ? opaque : NULL;
+    check_back_faces(&in);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     reader r = {data, size, 0};
@@ -296,6 +376,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         statuses[status >= HT_OK && status <= HT_ERR_TILING ? status : HT_ERR_ARGUMENT]++;
     }
 
+    back_faces(&r, xy, offsets, n, nv, side, hostile);
     scan_made_up(&r);
     free(planes);
     free(xy);

@@ -210,4 +210,27 @@ size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height);
 int ht_scan(const ht_display_file *display_file, int32_t width, int32_t height,
             void *scratch, size_t scratch_size, int32_t *ids);
 
+/* World polygons, for finding the back faces of closed surfaces (closed.c). */
+typedef struct ht_back_faces_input {
+    int64_t n_polygons;
+    int64_t n_vertices;
+    const double *xyz;         /* [n_vertices][3] world coordinates        */
+    const int64_t *offsets;    /* [n_polygons + 1], as for ht_polygons      */
+    const uint8_t *opaque;     /* [n_polygons] or NULL (all opaque)         */
+    double eye[3];
+    double forward[3];         /* unit view direction; depth zv = (p - eye) . forward */
+    double near;               /* only zv > near is seen                    */
+    int32_t perspective;       /* 1: rays from the eye; 0: along forward    */
+} ht_back_faces_input;
+
+/* Bytes of scratch ht_hidden_back_faces needs; 0 when out of range. */
+size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices);
+
+/* hidden[k] = 1 where polygon k is a back face of a closed, consistently
+ * oriented, opaque surface wholly in front of the near plane with the eye
+ * outside it: no ray reaches it before a front face of the same surface.
+ * Vertices are joined by exact equality of their coordinates. */
+int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
+                         uint8_t *hidden, int64_t *n_hidden);
+
 #endif

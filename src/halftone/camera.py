@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -150,10 +151,15 @@ class ScreenPolygons:
     dropped: int               # projections with no area (degenerate or edge-on)
     culled_behind: int         # wholly behind the near plane
     culled_outside: int        # wholly off the image
+    culled_hidden: int = 0     # back faces of closed surfaces (closed_surfaces.py)
 
 
-def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> ScreenPolygons:
-    """World polygons (vertices, offsets) to screen polygons with depth planes."""
+def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
+                     hidden: Optional[np.ndarray] = None) -> ScreenPolygons:
+    """World polygons (vertices, offsets) to screen polygons with depth planes.
+
+    ``hidden`` (bool (n,)) marks polygons known to be hidden from the eye
+    (closed_surfaces.hidden_back_faces), which are left out."""
     n = len(offsets) - 1
     counts = np.diff(offsets)
     pts = view.to_view(vertices)
@@ -169,12 +175,17 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
     behind = z_max <= near  # seen only where zv > near: a polygon on the near plane is not
     crossing = ~behind & (z_min < near)
     new_counts = np.where(behind, 0, counts)
+    culled_hidden = 0
+    if hidden is not None:
+        hidden = hidden & ~behind & ~crossing
+        culled_hidden = int(np.count_nonzero(hidden))
+        new_counts[hidden] = 0
     clipped = {}
     for k in np.flatnonzero(crossing):
         poly = _clip_near(pts[offsets[k]:offsets[k + 1]], near)
         clipped[k] = poly
         new_counts[k] = len(poly) if len(poly) >= 3 else 0
-    culled_behind = int(np.count_nonzero(new_counts == 0))
+    culled_behind = int(np.count_nonzero(new_counts == 0)) - culled_hidden
     pts, offsets, keep = _rebuild(pts, offsets, counts, new_counts, clipped)
     source_index = np.flatnonzero(keep)
 
@@ -224,7 +235,8 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View) -> S
     return ScreenPolygons(
         kernel=KernelPolygons(xy=np.ascontiguousarray(xy), offsets=offsets, planes=planes),
         source_index=source_index, normals=normals, plane_h=h, view=view,
-        dropped=dropped, culled_behind=culled_behind, culled_outside=culled_outside)
+        dropped=dropped, culled_behind=culled_behind, culled_outside=culled_outside,
+        culled_hidden=culled_hidden)
 
 
 def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarray,

@@ -97,8 +97,13 @@ def main():
 @click.option("--threads", type=click.IntRange(1, 64), default=1, show_default=True,
               help="Threads for one render's subdivision (tiles, or rows for scanline); "
                    "the picture is the same for any number.")
+@click.option("--cull/--no-cull", default=True, show_default=True,
+              help="Leave out the back faces of closed opaque surfaces the eye is outside, "
+                   "which no ray reaches (the picture is the same); --no-cull hands every "
+                   "polygon to the subdivision.")
 def render_command(scenes, output, ids_path, width, height, stats_path, manifest, jobs, keep_going,
-                   mode, falloff, highlight, bit_depth, scheduler, method, aa, mosaic_path, threads):
+                   mode, falloff, highlight, bit_depth, scheduler, method, aa, mosaic_path, threads,
+                   cull):
     """Render SCENES (JSON scene files, '-' for standard input) to PNG.
 
     One scene and -o FILE.png (or -o -) renders it there; with -o DIR/ every
@@ -129,7 +134,7 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
         raise BadInput("no scenes to render: give scene files or --manifest")
     options = RenderOptions(width=width, height=height, mode=mode, falloff=falloff, highlight=highlight,
                             bit_depth=int(bit_depth) if bit_depth else None, method=method,
-                            threads=threads, aa=_aa_option(aa, method))
+                            threads=threads, aa=_aa_option(aa, method), cull=cull)
     single = output == "-" or (len(scene_list) == 1 and not batch.is_folder(output) and not scheduler)
     if single:
         if len(scene_list) > 1:

@@ -260,3 +260,45 @@ def winding(polygons: KernelPolygons, k: int, x: float, y: float) -> int:
     """Nonzero-rule winding number of polygon k around (x, y)."""
     c = _CPolygons(polygons)
     return int(lib.ht_winding(c.struct, k, x, y))
+
+
+def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
+                      near: float, opaque: Optional[np.ndarray] = None) -> np.ndarray:
+    """Bool (n,): the back faces of closed surfaces the eye is outside (csrc/closed.c).
+
+    xyz (m, 3) and offsets (n+1,) are world polygons; the view looks from
+    ``eye`` along the unit vector ``forward`` and sees depths above ``near``;
+    ``opaque`` (bool (n,)) marks the polygons that hide what is behind them
+    (all, when None).  See halftone.closed_surfaces for the conditions.
+    """
+    xyz = _as_c(xyz, np.float64, (3,), "xyz")
+    offsets = _as_c(offsets, np.int64, (), "offsets")
+    n = len(offsets) - 1
+    hidden = np.zeros(max(n, 0), dtype=np.uint8)
+    if n < 1:
+        return hidden.astype(bool)
+    size = lib.ht_back_faces_scratch_size(n, xyz.shape[0])
+    if size == 0:
+        raise ValueError(f"{n} polygons or {xyz.shape[0]} vertices out of the kernel's range")
+    scratch = np.empty(size, dtype=np.uint8)
+    keep_alive = []
+    s = ffi.new("ht_back_faces_input *")
+    s.n_polygons = n
+    s.n_vertices = xyz.shape[0]
+    s.xyz = ffi.from_buffer("double[]", xyz)
+    s.offsets = ffi.from_buffer("int64_t[]", offsets)
+    if opaque is not None:
+        flags = np.ascontiguousarray(opaque, dtype=np.uint8)
+        if flags.shape != (n,):
+            raise ValueError(f"opaque: expected shape ({n},), got {flags.shape}")
+        keep_alive.append(flags)
+        s.opaque = ffi.from_buffer("uint8_t[]", flags)
+    s.eye = [float(v) for v in eye]
+    s.forward = [float(v) for v in forward]
+    s.near = float(near)
+    s.perspective = int(bool(perspective))
+    count = ffi.new("int64_t *")
+    status = lib.ht_hidden_back_faces(s, ffi.from_buffer(scratch), size,
+                                      ffi.from_buffer("uint8_t[]", hidden), count)
+    _check("ht_hidden_back_faces", status)
+    return hidden.astype(bool)

@@ -17,7 +17,8 @@ from halftone.display_file import DisplayFile
 from halftone.limits import current_limits
 from halftone.scene import Scene
 from halftone.antialias import composite
-from halftone.shading import point_values, shade, translucent_polygons
+from halftone.closed_surfaces import hidden_back_faces
+from halftone.shading import opaque_polygons, point_values, shade, translucent_polygons
 
 #: The decision procedure used unless asked otherwise: the one that wins the
 #: benchmark on most scenes (README, "The three decision procedures").
@@ -38,6 +39,7 @@ class RenderOptions:
     falloff: Optional[str] = None         # every material's falloff: "none", "r", "r2", "sqrt"
     highlight: Optional[str] = None       # every material's highlight: "paper", "phong", "blinn"
     bit_depth: Optional[int] = None       # PNG samples: 8 or 16 (the scene's bit_depth by default)
+    cull: bool = True                     # leave out back faces of closed surfaces (closed_surfaces.py)
 
 
 @dataclass(frozen=True)
@@ -68,7 +70,10 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     view = make_view(scene.camera, width, height)
-    screen = project_polygons(scene.vertices, scene.offsets, view)
+    hidden = None
+    if options.cull:
+        hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque_polygons(scene, options.mode))
+    screen = project_polygons(scene.vertices, scene.offsets, view, hidden)
     times["geometry"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -112,7 +117,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         "height": height,
         "polygons": scene.n_polygons,
         "polygons_dropped": screen.dropped,
-        "polygons_culled": {"behind_eye": screen.culled_behind, "off_image": screen.culled_outside},
+        "polygons_culled": {"behind_eye": screen.culled_behind, "off_image": screen.culled_outside,
+                            "hidden_back_faces": screen.culled_hidden},
         "method": options.method,
         "squares_per_level": sub.squares_per_level,
         "polygons_per_level": sub.polygons_per_level,

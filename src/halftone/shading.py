@@ -95,6 +95,14 @@ def translucent_polygons(scene: Scene, screen: ScreenPolygons, mode: Optional[st
     return translucent(scene.material_of_all().column("opacity")[screen.source_index])
 
 
+def opaque_polygons(scene: Scene, mode: Optional[str] = None) -> Optional[np.ndarray]:
+    """Bool (n,) of the scene polygons that hide what is behind them, or None when all do."""
+    if resolve_mode(scene, mode) == "lines" or scene.n_polygons == 0:
+        return None
+    see_through = translucent(scene.material_of_all().column("opacity"))
+    return None if see_through is None else ~see_through
+
+
 def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers) -> np.ndarray:
     height, width = kernel_ids.shape
     model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)

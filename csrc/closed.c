@@ -1,0 +1,306 @@
+/* closed.c - back faces of closed surfaces, which no ray from the eye reaches.
+ *
+ * Where polygons join edge to edge into a closed, consistently oriented
+ * surface and the eye is outside it, a ray meeting the surface from inside
+ * (at a back face) has entered it through a front face before, so the back
+ * faces are hidden whatever else the scene holds (halftone/closed_surfaces.py
+ * gives the conditions and what is assumed).  This runs before the
+ * subdivision, in world space, in time linear in the polygons: vertices are
+ * joined by exact equality of their coordinates in a hash table, edges are
+ * matched in another, and faces joined at an edge are united into surfaces
+ * with union-find. */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "halftone.h"
+
+/* A face whose plane passes the eye within this fraction of its distance is
+ * kept: too near edge-on to call its side.  A surface enclosing less than
+ * this fraction of its box is flat (faces back to back): its orientation is
+ * not to be trusted. */
+static const double FACING_MARGIN = 1e-9;
+static const double VOLUME_MARGIN = 1e-9;
+
+typedef struct edge_slot {
+    int32_t lo, hi;       /* welded end points, lo < hi; lo == -1: empty slot */
+    int32_t count;        /* polygons along the edge so far                  */
+    int32_t forward;      /* of them, those running lo -> hi                 */
+    int32_t face;         /* the first of them                               */
+} edge_slot;
+
+typedef struct surface {
+    double lo[3], hi[3];  /* bounding box                                    */
+    double volume;        /* six times the enclosed volume, signed           */
+    int32_t ok;           /* still a candidate                                */
+    int32_t pad;
+} surface;
+
+static size_t pow2_at_least(size_t n)
+{
+    size_t p = 16;
+    while (p < n) p <<= 1;
+    return p;
+}
+
+/* Both hash tables hold at most one key per vertex (a distinct point, a
+ * distinct edge): linear probing at a load of at most 3/4. */
+static size_t table_slots(size_t n_vertices)
+{
+    return pow2_at_least(n_vertices + n_vertices / 3 + 1);
+}
+
+size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
+{
+    if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX)
+        return 0;
+    const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
+    const size_t slots = table_slots(nv);
+    return nv * sizeof(int32_t)              /* welded index of each vertex */
+         + slots * sizeof(int32_t)           /* vertex hash table           */
+         + slots * sizeof(edge_slot)         /* edge hash table             */
+         + n * (2 * sizeof(int32_t) + 1)     /* parent, root, bad face      */
+         + n * sizeof(surface) + 64;
+}
+
+static uint64_t mix(uint64_t x)  /* splitmix64's finaliser */
+{
+    x ^= x >> 30;
+    x *= 0xBF58476D1CE4E5B9ull;
+    x ^= x >> 27;
+    x *= 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+static uint64_t bits_of(double v)
+{
+    if (v == 0) v = 0;  /* -0.0 and 0.0 are one point */
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+/* point[i]: the first vertex with vertex i's coordinates. */
+static void weld(const double *xyz, int64_t nv, int32_t *table, size_t slots, int32_t *point)
+{
+    for (size_t s = 0; s < slots; s++) table[s] = -1;
+    for (int64_t i = 0; i < nv; i++) {
+        const double *p = xyz + 3 * i;
+        uint64_t h = mix(mix(mix(bits_of(p[0])) ^ bits_of(p[1])) ^ bits_of(p[2]));
+        size_t s = (size_t)h & (slots - 1);
+        for (;;) {
+            const int32_t j = table[s];
+            if (j < 0) {
+                table[s] = (int32_t)i;
+                point[i] = (int32_t)i;
+                break;
+            }
+            const double *q = xyz + 3 * j;
+            if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
+                point[i] = j;
+                break;
+            }
+            s = (s + 1) & (slots - 1);
+        }
+    }
+}
+
+static int32_t find(int32_t *parent, int32_t f)
+{
+    while (parent[f] != f) {
+        parent[f] = parent[parent[f]];  /* path halving */
+        f = parent[f];
+    }
+    return f;
+}
+
+static void unite(int32_t *parent, int32_t a, int32_t b)
+{
+    a = find(parent, a);
+    b = find(parent, b);
+    if (a != b) parent[a > b ? a : b] = a < b ? a : b;
+}
+
+/* Match every edge with the others along it; unite the faces it joins and
+ * mark bad those beside an edge that is not met exactly twice, once each way. */
+static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point,
+                        edge_slot *edges, size_t slots, int32_t *parent, uint8_t *bad)
+{
+    for (size_t s = 0; s < slots; s++) edges[s].lo = -1;
+    for (int64_t f = 0; f < n; f++) {
+        const int64_t b = offsets[f], e = offsets[f + 1];
+        for (int64_t i = b; i < e; i++) {
+            const int32_t u = point[i], v = point[i + 1 < e ? i + 1 : b];
+            if (u == v) {
+                bad[f] = 1;  /* a repeated vertex */
+                continue;
+            }
+            const int32_t lo = u < v ? u : v, hi = u < v ? v : u;
+            size_t s = (size_t)mix((uint64_t)lo * 0x9E3779B97F4A7C15ull ^ (uint64_t)hi) & (slots - 1);
+            while (edges[s].lo >= 0 && (edges[s].lo != lo || edges[s].hi != hi))
+                s = (s + 1) & (slots - 1);
+            edge_slot *g = &edges[s];
+            if (g->lo < 0) {
+                g->lo = lo;
+                g->hi = hi;
+                g->count = 0;
+                g->forward = 0;
+                g->face = (int32_t)f;
+            } else {
+                unite(parent, g->face, (int32_t)f);
+            }
+            g->count++;
+            g->forward += u < v;
+        }
+    }
+    /* Bad edges: their first face is bad, and so (through the union) is the
+     * whole surface, which is all that matters. */
+    for (size_t s = 0; s < slots; s++) {
+        const edge_slot *g = &edges[s];
+        if (g->lo >= 0 && (g->count != 2 || g->forward != 1)) bad[g->face] = 1;
+    }
+}
+
+static double dot3(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross3(const double *a, const double *b, double *out)
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Twice the fan normal of face f, by its vertex order, from points relative
+ * to `origin` (and, when `volume` is given, adds six times the signed volume
+ * its fan spans with the origin). */
+static void fan(const double *xyz, int64_t b, int64_t e, const double *origin,
+                double *normal, double *volume)
+{
+    double p0[3], p1[3], p2[3], n[3];
+    normal[0] = normal[1] = normal[2] = 0;
+    for (int d = 0; d < 3; d++) p0[d] = xyz[3 * b + d] - origin[d];
+    for (int d = 0; d < 3; d++) p1[d] = xyz[3 * (b + 1) + d] - origin[d];
+    for (int64_t i = b + 2; i < e; i++) {
+        for (int d = 0; d < 3; d++) p2[d] = xyz[3 * i + d] - origin[d];
+        double u[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+        double v[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+        cross3(u, v, n);
+        for (int d = 0; d < 3; d++) normal[d] += n[d];
+        if (volume) {
+            double c[3];
+            cross3(p1, p2, c);
+            *volume += dot3(p0, c);
+        }
+        memcpy(p1, p2, sizeof p1);
+    }
+}
+
+int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
+                         uint8_t *hidden, int64_t *n_hidden)
+{
+    if (!in || !hidden || !n_hidden || !in->xyz || !in->offsets) return HT_ERR_ARGUMENT;
+    const int64_t n = in->n_polygons, nv = in->n_vertices;
+    const size_t need = ht_back_faces_scratch_size(n, nv);
+    if (need == 0) return HT_ERR_ARGUMENT;
+    if (!scratch || scratch_size < need) return HT_ERR_SCRATCH;
+    if (in->offsets[0] != 0 || in->offsets[n] != nv) return HT_ERR_OFFSETS;
+    for (int64_t f = 0; f < n; f++)  /* offsets[f] >= 0 here, so no overflow */
+        if (in->offsets[f + 1] < in->offsets[f] || in->offsets[f + 1] - in->offsets[f] < 3)
+            return HT_ERR_OFFSETS;
+    for (int64_t i = 0; i < 3 * nv; i++)
+        if (!isfinite(in->xyz[i])) return HT_ERR_NONFINITE;
+    memset(hidden, 0, (size_t)n);
+    *n_hidden = 0;
+    if (n < 4) return HT_OK;  /* a closed surface has four faces at least */
+
+    const size_t slots = table_slots((size_t)nv);
+    char *at = scratch;
+    surface *surfaces = (surface *)at;  /* doubles first: aligned */
+    at += (size_t)n * sizeof(surface);
+    int32_t *point = (int32_t *)at;
+    at += (size_t)nv * sizeof(int32_t);
+    int32_t *table = (int32_t *)at;
+    at += slots * sizeof(int32_t);
+    edge_slot *edges = (edge_slot *)at;
+    at += slots * sizeof(edge_slot);
+    int32_t *parent = (int32_t *)at;
+    at += (size_t)n * sizeof(int32_t);
+    int32_t *root = (int32_t *)at;
+    at += (size_t)n * sizeof(int32_t);
+    uint8_t *bad = (uint8_t *)at;
+
+    const double *xyz = in->xyz;
+    const int64_t *offsets = in->offsets;
+    weld(xyz, nv, table, slots, point);
+    for (int64_t f = 0; f < n; f++) parent[f] = (int32_t)f;
+    memset(bad, 0, (size_t)n);
+    match_edges(offsets, n, point, edges, slots, parent, bad);
+
+    /* Each surface (by its root face): closed, opaque, in front of the near
+     * plane, and its box.  In front of the near plane puts the eye outside
+     * it too: a surface round the eye would pass behind it as well, and so
+     * would one of its vertices. */
+    for (int64_t f = 0; f < n; f++) {
+        surface *s = &surfaces[f];
+        s->ok = 1;
+        s->volume = 0;
+        for (int d = 0; d < 3; d++) {
+            s->lo[d] = INFINITY;
+            s->hi[d] = -INFINITY;
+        }
+    }
+    for (int64_t f = 0; f < n; f++) {
+        const int32_t r = find(parent, (int32_t)f);
+        root[f] = r;
+        surface *s = &surfaces[r];
+        if (bad[f] || (in->opaque && !in->opaque[f])) s->ok = 0;
+        for (int64_t i = offsets[f]; i < offsets[f + 1]; i++) {
+            const double *p = xyz + 3 * i;
+            const double rel[3] = {p[0] - in->eye[0], p[1] - in->eye[1], p[2] - in->eye[2]};
+            if (!(dot3(rel, in->forward) > in->near)) s->ok = 0;
+            for (int d = 0; d < 3; d++) {
+                if (p[d] < s->lo[d]) s->lo[d] = p[d];
+                if (p[d] > s->hi[d]) s->hi[d] = p[d];
+            }
+        }
+    }
+
+    /* Volumes: their signs say which way the faces point. */
+    double normal[3];
+    for (int64_t f = 0; f < n; f++) {
+        surface *s = &surfaces[root[f]];
+        if (!s->ok) continue;
+        const double centre[3] = {0.5 * (s->lo[0] + s->hi[0]), 0.5 * (s->lo[1] + s->hi[1]),
+                                  0.5 * (s->lo[2] + s->hi[2])};
+        fan(xyz, offsets[f], offsets[f + 1], centre, normal, &s->volume);
+    }
+    for (int64_t f = 0; f < n; f++) {
+        if (root[f] != f) continue;
+        surface *s = &surfaces[f];
+        double box = 1;
+        for (int d = 0; d < 3; d++) box *= s->hi[d] - s->lo[d];
+        if (!(fabs(s->volume) > 6 * VOLUME_MARGIN * box)) s->ok = 0;  /* flat */
+    }
+
+    /* Back faces: the normal, turned by the surface's orientation to point
+     * out, points along the ray that reaches the face. */
+    int64_t count = 0;
+    for (int64_t f = 0; f < n; f++) {
+        const surface *s = &surfaces[root[f]];
+        if (!s->ok) continue;
+        const double *p0 = xyz + 3 * offsets[f];
+        fan(xyz, offsets[f], offsets[f + 1], p0, normal, NULL);
+        double ray[3];
+        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
+        const double facing = dot3(normal, ray) * (s->volume > 0 ? 1 : -1);
+        if (facing > FACING_MARGIN * sqrt(dot3(normal, normal) * dot3(ray, ray))) {
+            hidden[f] = 1;
+            count++;
+        }
+    }
+    *n_hidden = count;
+    return HT_OK;
+}

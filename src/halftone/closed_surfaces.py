@@ -1,0 +1,51 @@
+"""Closed surfaces in a scene, and the back faces of them no ray can reach.
+
+Polygons are two-sided, so a face seen from behind is drawn like any other.
+But where polygons join edge to edge into a closed surface, consistently
+oriented, and the eye is outside it, every ray that meets the surface from
+its inside (at a back face) has entered it through a front face before: the
+back faces are hidden, whatever else is in the scene.  Handing them to the
+kernel would only make it prove so, pixel by pixel, for half of every mesh
+(which on the benchmark's meshes is half the kernel's time); dropping them
+here changes no pixel whose centre is off the silhouette edges (on one, which of the two faces meeting there covers the centre is a
+tie the reference leaves open too).
+
+A surface keeps all its polygons unless every condition below holds:
+
+- closed: with vertices joined by exact equality of their coordinates, every
+  edge is shared by exactly two of its polygons, running along it in
+  opposite directions (no boundary, no edge of three faces, no face flipped
+  against its neighbour);
+- opaque: none of its polygons is translucent (glass shows its back faces);
+- wholly in front of the near plane: nothing clips it open, and the eye is
+  outside it (a surface round the eye would pass behind it too, and so would
+  one of its vertices);
+- it encloses a volume, whose sign says which way its faces point (two faces
+  back to back enclose none, and which of them is nearer is a tie).
+
+What is assumed, not checked: that the surface does not pass through itself
+so as to turn part of it inside out (a region of negative winding number).
+An arm through a body is fine (winding 2 there); a dent pushed out through
+the far side is not, and is a broken mesh.  ``RenderOptions(cull=False)`` /
+``--no-cull`` keeps every polygon.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from halftone import kernel
+
+
+def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
+                      opaque: Optional[np.ndarray] = None) -> np.ndarray:
+    """Bool (n,): the scene polygons that are back faces of closed surfaces the eye is outside.
+
+    vertices (m, 3) and offsets (n+1,) are the scene's world polygons and
+    ``view`` a camera.View; ``opaque`` (bool (n,)) marks the polygons that
+    hide what is behind them (all, when None).  The work is in C
+    (csrc/closed.c), linear in the polygons.
+    """
+    return kernel.hidden_back_faces(vertices, offsets, view.eye, view.basis[2], view.perspective,
+                                    view.near, opaque)

@@ -1,0 +1,212 @@
+"""Back faces of closed surfaces are left out, and the picture is the same.
+
+csrc/closed.c is checked against an independent numpy reading of the same
+conditions (tests/closed_reference.py), each condition on a scene built to
+break it, and every picture culled against the same picture unculled and
+against the brute-force reference.
+"""
+import numpy as np
+import pytest
+
+from halftone.bench_scenes import torus_mesh
+from halftone.camera import make_view
+from halftone.closed_surfaces import hidden_back_faces
+from halftone.render import RenderOptions, render
+from halftone.scene import parse_scene
+import closed_reference
+from random_scenes import random_scene
+from reference import reference_ids
+
+OUTSIDE = {"eye": [0.3, 0.4, 3.7], "target": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0], "fov": 45}
+
+
+def cube(centre=(0.0, 0.0, 0.0), half=0.5):
+    """Six outward quads (counter-clockwise seen from outside)."""
+    c = np.asarray(centre, dtype=float)
+    p = lambda x, y, z: (c + half * np.array([x, y, z])).tolist()  # noqa: E731
+    return [
+        [p(-1, -1, 1), p(1, -1, 1), p(1, 1, 1), p(-1, 1, 1)],      # +z
+        [p(-1, -1, -1), p(-1, 1, -1), p(1, 1, -1), p(1, -1, -1)],  # -z
+        [p(1, -1, -1), p(1, 1, -1), p(1, 1, 1), p(1, -1, 1)],      # +x
+        [p(-1, -1, -1), p(-1, -1, 1), p(-1, 1, 1), p(-1, 1, -1)],  # -x
+        [p(-1, 1, -1), p(-1, 1, 1), p(1, 1, 1), p(1, 1, -1)],      # +y
+        [p(-1, -1, -1), p(1, -1, -1), p(1, -1, 1), p(-1, -1, 1)],  # -y
+    ]
+
+
+def scene_of(outlines, camera=OUTSIDE, width=64, height=64, **extra):
+    polygons = [{"vertices": v, "color": [0.2 + 0.6 * (i % 5) / 4, 0.5, 0.8 - 0.6 * (i % 3) / 2]}
+                for i, v in enumerate(outlines)]
+    return {"width": width, "height": height, "camera": dict(camera), "polygons": polygons, **extra}
+
+
+def torus(nu=24, nv=12):
+    return [t.tolist() for t in torus_mesh(nu, nv)]
+
+
+def hidden(data):
+    scene = parse_scene(data)
+    view = make_view(scene.camera, scene.width, scene.height)
+    got = hidden_back_faces(scene.vertices, scene.offsets, view)
+    want = closed_reference.hidden_back_faces(scene.vertices, scene.offsets, view.eye, view.basis[2],
+                                              view.perspective, view.near)
+    assert np.array_equal(got, want), "C and numpy readings of the conditions disagree"
+    return got
+
+
+def assert_same_picture(data, method="edge", aa=0):
+    scene = parse_scene(data)
+    culled = render(scene, RenderOptions(method=method, aa=aa))
+    whole = render(scene, RenderOptions(method=method, aa=aa, cull=False))
+    want, ambiguous = reference_ids(data)
+    assert np.array_equal(culled.ids[~ambiguous], want[~ambiguous])
+    assert np.array_equal(culled.ids[~ambiguous], whole.ids[~ambiguous])
+    differ = np.abs(culled.image - whole.image).reshape(len(want), data["width"], -1).max(axis=2)
+    assert not (differ[~ambiguous] > 1e-12).any()
+    return culled
+
+
+def test_a_cube_seen_from_outside_loses_its_three_back_faces():
+    mask = hidden(scene_of(cube(), camera=dict(OUTSIDE, eye=[2.0, 1.5, 3.7])))
+    # the eye beyond the +x, +y and +z planes: the -z, -x and -y faces face away
+    assert mask.tolist() == [False, True, False, True, False, True]
+
+
+def test_a_torus_loses_its_back_faces_and_keeps_its_picture():
+    data = scene_of(torus())
+    mask = hidden(data)
+    assert 0.3 * len(mask) < mask.sum() < 0.7 * len(mask)
+    result = assert_same_picture(data)
+    assert result.stats["polygons_culled"]["hidden_back_faces"] == int(mask.sum())
+
+
+@pytest.mark.parametrize("method", ["quad", "edge", "scanline"])
+def test_every_method_draws_the_same_culled_picture(method):
+    assert_same_picture(scene_of(torus(20, 10) + cube((1.6, 0.2, 0.0), 0.4)), method=method)
+
+
+@pytest.mark.parametrize("aa", [2, "exact"])
+def test_anti_aliased_pictures_are_unchanged(aa):
+    data = scene_of(torus(16, 8), mode="flat", width=32, height=32)
+    culled = render(parse_scene(data), RenderOptions(aa=aa))
+    whole = render(parse_scene(data), RenderOptions(aa=aa, cull=False))
+    assert np.abs(culled.image - whole.image).max() < 1e-9
+
+
+def test_orthographic_views_cull_too():
+    camera = {"projection": "orthographic", "eye": [0.5, 0.7, 4.0], "target": [0, 0, 0],
+              "up": [0, 1, 0], "scale": 0.6}
+    data = scene_of(torus(), camera=camera)
+    assert hidden(data).any()
+    assert_same_picture(data)
+
+
+def test_the_eye_within_the_box_but_outside_the_surface():
+    # A cube turned 45 degrees about z leaves its box's corners empty; from
+    # one of them (so the winding number is computed, and is 0) it is seen whole.
+    turn = np.array([[1, -1, 0], [1, 1, 0], [0, 0, np.sqrt(2)]]) / np.sqrt(2)
+    faces = [[(turn @ np.asarray(v)).tolist() for v in f] for f in cube(half=1.0)]
+    camera = {"eye": [1.2, 1.2, 0.0], "target": [0, 0, 0], "up": [0, 0, 1], "fov": 100, "near": 0.01}
+    data = scene_of(faces, camera=camera)
+    assert hidden(data).sum() == 5  # only the face towards the eye is in front
+    assert_same_picture(data)
+
+
+def test_no_culling_with_the_eye_inside():
+    camera = {"eye": [0.0, 0.0, 0.0], "target": [0.3, 0.1, -1.0], "up": [0, 1, 0], "fov": 70, "near": 0.01}
+    data = scene_of(cube(half=1.0), camera=camera)
+    assert not hidden(data).any()
+    assert_same_picture(data)
+
+
+def test_no_culling_when_the_near_plane_cuts_the_surface():
+    camera = dict(OUTSIDE, eye=[0.0, 0.0, 0.6], near=0.2)  # the near plane at z = 0.4 cuts the cube
+    data = scene_of(cube(), camera=camera)
+    assert not hidden(data).any()
+    assert_same_picture(data)
+
+
+def test_an_open_box_is_not_closed():
+    data = scene_of(cube()[1:])  # no +z lid: its inside shows
+    assert not hidden(data).any()
+    assert_same_picture(data)
+
+
+def test_a_face_flipped_against_its_neighbours_spoils_its_surface_only():
+    faces = cube()
+    faces[0] = faces[0][::-1]
+    data = scene_of(faces + cube((1.5, 0.0, 0.0), 0.4))
+    mask = hidden(data)
+    assert not mask[:6].any() and mask[6:].sum() == 3
+    assert_same_picture(data)
+
+
+def test_an_edge_of_three_faces_is_not_a_closed_surface():
+    faces = cube()
+    fin = [[0.5, 0.5, 0.5], [0.5, -0.5, 0.5], [1.5, 0.0, 0.5]]  # shares the +z/+x edge... with a flap
+    fin_edge = [[0.5, -0.5, 0.5], [0.5, 0.5, 0.5], [1.2, 0.0, 0.9]]
+    data = scene_of(faces + [fin, fin_edge])
+    assert not hidden(data)[:6].any()
+    assert_same_picture(data)
+
+
+def test_translucent_surfaces_keep_their_back_faces():
+    data = scene_of(cube(), materials={"glass": {"opacity": 0.5}})
+    for polygon in data["polygons"]:
+        polygon["material"] = "glass"
+    scene = parse_scene(data)
+    result = render(scene, RenderOptions(method="edge"))
+    assert result.stats["polygons_culled"]["hidden_back_faces"] == 0
+
+
+def test_two_faces_back_to_back_enclose_nothing():
+    square = [[-0.5, -0.5, 0.0], [0.5, -0.5, 0.0], [0.5, 0.5, 0.0], [-0.5, 0.5, 0.0]]
+    data = scene_of([square, square[::-1], cube((2, 0, 0))[0], cube((2, 0, 0))[1]])
+    assert not hidden(data).any()
+
+
+def test_vertices_join_only_where_exactly_equal():
+    faces = cube()
+    faces[2][0] = [faces[2][0][0] + 1e-12, faces[2][0][1], faces[2][0][2]]  # a hairline crack
+    assert not hidden(scene_of(faces)).any()
+
+
+def test_minus_zero_is_zero():
+    faces = cube(half=1.0, centre=(1.0, 1.0, 1.0))  # corners at 0.0
+    faces = [[[(-0.0 if c == 0 and (i + j) % 2 else c) for c in v] for j, v in enumerate(f)]
+             for i, f in enumerate(faces)]
+    assert hidden(scene_of(faces)).tolist() == hidden(scene_of(cube(half=1.0, centre=(1.0, 1.0, 1.0)))).tolist()
+    assert hidden(scene_of(faces)).sum() == 5  # the eye is beyond the +z face only
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_random_scenes_have_no_closed_surfaces_and_lose_nothing(seed):
+    data = random_scene(seed, n_polygons=120, projection="perspective", width=48, height=48,
+                        placement="outside")
+    assert not hidden(data).any()
+
+
+def test_many_closed_surfaces_far_from_the_origin():
+    # translated 1e6 with the camera: volumes and facing keep their digits
+    shift = np.array([1e6, -1e6, 1e6])
+    faces = [[(np.asarray(v) + shift).tolist() for v in f] for f in torus(16, 8) + cube((1.6, 0, 0), 0.3)]
+    camera = dict(OUTSIDE, eye=(np.array(OUTSIDE["eye"]) + shift).tolist(), target=shift.tolist())
+    data = scene_of(faces, camera=camera)
+    assert hidden(data).sum() > 100
+    assert_same_picture(data)
+
+
+def test_no_cull_flag_keeps_every_polygon(tmp_path):
+    from click.testing import CliRunner
+    import json
+    from halftone.cli import main
+
+    path = tmp_path / "torus.json"
+    path.write_text(json.dumps(scene_of(torus(12, 6))))
+    for flag, culled in (("--cull", True), ("--no-cull", False)):
+        stats = tmp_path / f"{flag}.json"
+        result = CliRunner().invoke(main, ["render", str(path), "-o", str(tmp_path / "out.png"),
+                                           "--stats", str(stats), flag])
+        assert result.exit_code == 0, result.output
+        count = json.loads(stats.read_text())["polygons_culled"]["hidden_back_faces"]
+        assert (count > 0) == culled
