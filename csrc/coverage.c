@@ -186,6 +186,24 @@ static int cmp_double(const void *p, const void *q)
     return (a > b) - (a < b);
 }
 
+/* Ascending; insertion for the few a small square has, else qsort. */
+static void sort_doubles(double *v, int n)
+{
+    if (n > 48) {
+        qsort(v, (size_t)n, sizeof(double), cmp_double);
+        return;
+    }
+    for (int i = 1; i < n; i++) {
+        const double x = v[i];
+        int j = i;
+        while (j > 0 && v[j - 1] > x) {
+            v[j] = v[j - 1];
+            j--;
+        }
+        v[j] = x;
+    }
+}
+
 /* Returns 0 when the pixel holds more lines than the scratch has room for. */
 static int exact_square(ht__coverage *c, double x0, double y0, double size,
                         const int32_t *cand, const uint8_t *surrounds, int n)
@@ -201,8 +219,8 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
     const double cx = x0 + half, cy = y0 + half;
 
     /* The pixel's top and bottom */
-    lines[n_lines++] = (ht__line){0, y0, x0, x1};
-    lines[n_lines++] = (ht__line){0, y1, x0, x1};
+    lines[n_lines++] = (ht__line){0, y0, x0, x1, -1, 0};
+    lines[n_lines++] = (ht__line){0, y1, x0, x1, -1, 0};
     /* The candidates' edges that meet the pixel */
     for (int i = 0; i < n; i++) {
         if (surrounds[i]) continue;
@@ -222,7 +240,7 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
                     if (ex != 0) {  /* a vertical edge only bounds slabs */
                         if (n_lines >= c->max_lines) return 0;
                         const double slope = ey / ex;
-                        lines[n_lines++] = (ht__line){slope, ay - slope * ax, xl, xh};
+                        lines[n_lines++] = (ht__line){slope, ay - slope * ax, xl, xh, i, ex > 0 ? 1 : -1};
                     } else if (ax > x0 && ax < x1 && n_events < c->max_events) {
                         events[n_events++] = ax;
                     }
@@ -232,16 +250,33 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
             ay = by;
         }
     }
-    /* Lines where two candidates' planes cross inside the pixel */
+    /* Lines where two candidates' planes cross where both may be: within
+     * their boxes' overlap in the square (a surrounder's box is the square),
+     * and only over that overlap's x-range, whose ends then bound slabs. */
     for (int i = 0; i < n; i++) {
         for (int j = i + 1; j < n; j++) {
+            double lo_x = x0, hi_x = x1, lo_y = y0, hi_y = y1;
+            for (int q = 0; q < 2; q++) {
+                const int at = q ? j : i;
+                if (surrounds[at]) continue;
+                const double *bb = boxes + 4 * at;
+                lo_x = fmax(lo_x, bb[0]);
+                lo_y = fmax(lo_y, bb[1]);
+                hi_x = fmin(hi_x, bb[2]);
+                hi_y = fmin(hi_y, bb[3]);
+            }
+            if (!(lo_x <= hi_x && lo_y <= hi_y)) continue;
             const double *pi = c->planes + 3 * (size_t)cand[i], *pj = c->planes + 3 * (size_t)cand[j];
             const double da = pj[0] - pi[0], db = pj[1] - pi[1], dc = pj[2] - pi[2];
-            const double mid = da * cx + db * cy + dc, reach = half * (fabs(da) + fabs(db));
+            const double mx = 0.5 * (lo_x + hi_x), my = 0.5 * (lo_y + hi_y);
+            const double mid = da * mx + db * my + dc;
+            const double reach = 0.5 * (hi_x - lo_x) * fabs(da) + 0.5 * (hi_y - lo_y) * fabs(db);
             if (!(fabs(mid) <= reach) || (da == 0 && db == 0)) continue;
             if (db != 0) {
                 if (n_lines >= c->max_lines) return 0;
-                lines[n_lines++] = (ht__line){-da / db, -dc / db, x0, x1};
+                lines[n_lines++] = (ht__line){-da / db, -dc / db, lo_x, hi_x, -1, 0};
+                if (lo_x > x0 && n_events < c->max_events) events[n_events++] = lo_x;
+                if (hi_x < x1 && n_events < c->max_events) events[n_events++] = hi_x;
             } else {
                 const double x = -dc / da;
                 if (x > x0 && x < x1 && n_events < c->max_events) events[n_events++] = x;
@@ -266,9 +301,16 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
     }
     events[n_events++] = x0;
     events[n_events++] = x1;
-    qsort(events, (size_t)n_events, sizeof(double), cmp_double);
+    sort_doubles(events, n_events);
 
+    /* Each slab, bottom up (+y): the winding number of every candidate at its
+     * lowest trapezoid, then, line by line, the change an edge's crossing
+     * makes (sign(ex), as ht__winding counts); in each trapezoid the nearest
+     * candidate wound around it is seen.  So a trapezoid costs depth
+     * comparisons, not a point-in-polygon test of every candidate. */
     double *ys = c->ys;
+    int32_t line_of[HT_AA_MAX_LINES];
+    int winding[HT_AA_MAX_EXACT_CANDIDATES];
     for (int e = 0; e + 1 < n_events; e++) {
         const double xa = events[e], xb = events[e + 1];
         if (!(xb > xa)) continue;
@@ -277,14 +319,46 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
         for (int i = 0; i < n_lines; i++) {
             if (!(lines[i].x_lo < xm && xm < lines[i].x_hi) && i >= 2) continue;
             const double y = lines[i].a * xm + lines[i].b;
-            if (y >= y0 && y <= y1) ys[n_ys++] = y;
+            if (!(y >= y0 && y <= y1)) continue;
+            int at = n_ys++;  /* insertion: a slab holds few lines */
+            while (at > 0 && ys[at - 1] > y) {
+                ys[at] = ys[at - 1];
+                line_of[at] = line_of[at - 1];
+                at--;
+            }
+            ys[at] = y;
+            line_of[at] = i;
         }
-        qsort(ys, (size_t)n_ys, sizeof(double), cmp_double);
-        for (int i = 0; i + 1 < n_ys; i++) {
-            const double height = ys[i + 1] - ys[i];
+        int first = 0;  /* the lowest trapezoid with height */
+        while (first + 1 < n_ys && !(ys[first + 1] > ys[first])) first++;
+        if (first + 1 >= n_ys) continue;
+        const double y_first = 0.5 * (ys[first] + ys[first + 1]);
+        for (int i = 0; i < n; i++) {
+            const double *bb = boxes + 4 * i;
+            winding[i] = surrounds[i] ? 1
+                       : (xm < bb[0] || xm > bb[2] || y_first < bb[1] || y_first > bb[3]) ? 0
+                       : ht__winding(c->xy, c->offsets[cand[i]], c->offsets[cand[i] + 1], xm, y_first);
+        }
+        for (int t = first; t + 1 < n_ys; t++) {
+            if (t > first) {
+                const ht__line *crossed = &lines[line_of[t]];
+                if (crossed->owner >= 0) winding[crossed->owner] += crossed->step;
+            }
+            const double height = ys[t + 1] - ys[t];
             if (!(height > 0)) continue;
-            const int32_t k = seen_at(c, cand, surrounds, n, xm, 0.5 * (ys[i] + ys[i + 1]), boxes);
-            add(c, k, (xb - xa) * height);
+            const double ym = 0.5 * (ys[t] + ys[t + 1]);
+            int32_t best = -1;
+            double best_key = INFINITY;
+            for (int i = 0; i < n; i++) {
+                if (winding[i] == 0) continue;
+                const int32_t k = cand[i];
+                const double key = key_at(c, k, xm, ym);
+                if (best < 0 || key < best_key || (key == best_key && k < best)) {
+                    best = k;
+                    best_key = key;
+                }
+            }
+            add(c, best, (xb - xa) * height);
         }
     }
     return 1;

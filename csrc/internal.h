@@ -73,6 +73,8 @@ void ht__bbox(const double *xy, int64_t begin, int64_t end, double *bbox);
 
 typedef struct ht__line {       /* y = a x + b over x in [x_lo, x_hi] */
     double a, b, x_lo, x_hi;
+    int32_t owner;              /* the candidate whose edge it is, or -1     */
+    int32_t step;               /* its winding number's change upwards (+y)  */
 } ht__line;
 
 typedef struct ht__coverage {
