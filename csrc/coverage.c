@@ -307,3 +307,31 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
     sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
     return c->fallbacks == 0;  /* 0: exact had to sample somewhere */
 }
+
+int ht__push_fragment(ht_display_file *out, int32_t x, int32_t y, int32_t polygon, double weight)
+{
+    if (out->n_fragments >= out->fragments_capacity) return HT_ERR_CAPACITY;
+    ht_fragment *f = &out->fragments[out->n_fragments++];
+    f->weight = weight;
+    f->x = x;
+    f->y = y;
+    f->polygon = polygon;
+    f->unused = 0;
+    return HT_OK;
+}
+
+int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n,
+                        ht_display_file *out, ht_stats *stats)
+{
+    c->tests = 0;
+    const int exact = ht__pixel_coverage(c, px, py, c->cand, c->cand_surrounds, n);
+    stats->aa_pixels++;
+    stats->aa_tests += c->tests;
+    if (c->aa == HT_AA_EXACT && !exact) stats->aa_exact_fallbacks++;
+    for (int i = 0; i < c->n_acc; i++) {
+        if (!(c->acc_area[i] > 0)) continue;  /* candidates hidden everywhere in it */
+        const int status = ht__push_fragment(out, px, py, c->acc_polygon[i], c->acc_area[i]);
+        if (status != HT_OK) return status;
+    }
+    return HT_OK;
+}

@@ -122,10 +122,11 @@ typedef struct ht_segment {
 } ht_segment;
 
 /* With anti-aliasing, a pixel that is still complex at pixel size gets a
- * record (the polygon at its centre, for the visible-polygon map) and one
- * fragment for each polygon seen in it: `weight` is the fraction of the
- * pixel's area where that polygon is seen (-1: background); a pixel's
- * fragments sum to 1. */
+ * record (the polygon at its centre, for the visible-polygon map; for
+ * HT_METHOD_SCANLINE, part of a run when its neighbour shows that polygon
+ * too) and one fragment for each polygon seen in it: `weight` is the
+ * fraction of the pixel's area where that polygon is seen (-1: background);
+ * a pixel's fragments sum to 1. */
 typedef struct ht_fragment {
     double weight;
     int32_t x;

@@ -110,6 +110,19 @@ void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, in
 int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
                        const int32_t *cand, const uint8_t *surrounds, int n);
 
+/* Anti-alias the pixel (px, py) among the candidates c->cand[0 .. n) (and
+ * c->cand_surrounds): a fragment onto `out` for each polygon seen in some of
+ * it, and the aa_* counts into stats.  HT_OK, or HT_ERR_CAPACITY when `out`
+ * has no room for the fragments. */
+int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n,
+                        ht_display_file *out, ht_stats *stats);
+
+/* Append one fragment to `out`: HT_OK, or HT_ERR_CAPACITY when it is full. */
+int ht__push_fragment(ht_display_file *out, int32_t x, int32_t y, int32_t polygon, double weight);
+
+/* Add the counts of `from` to `into` (the records of threads, put together). */
+void ht__add_stats(ht_stats *into, const ht_stats *from);
+
 /* HT_OK, or why the polygon arrays cannot be trusted (subdivide.c). */
 int ht__check_polygons(const ht_polygons *polygons);
 

@@ -21,12 +21,29 @@
  * subdivided as the squares are, with the same three-part list, the same
  * three relations (a crossing in the segment: intersecting; else the winding
  * number of the segment's centre) and the same front-surrounder test at the
- * segment's two ends, down to single pixels. */
+ * segment's two ends, down to single pixels.
+ *
+ * With anti-aliasing a pixel is seen over its whole area, not at its centre,
+ * and the centre line is blind to an edge that passes through a pixel above
+ * or below it.  A row is then the band [row, row+1] (as the squares of the
+ * other methods, narrowed to the outermost sub-pixel samples with --aa N),
+ * and a segment the rectangle of the band over it.  Every edge meeting the
+ * closed band is current, horizontal ones too, and covers an x-interval of
+ * the band (its footprint: its x where it enters and leaves the band); a
+ * polygon's footprints are merged into disjoint intervals.  A polygon is
+ * intersecting where one of them reaches into the rectangle; elsewhere no
+ * edge of it is in the rectangle, so its winding number is constant there,
+ * that of the centre line.  The front surrounder must be nearest at the
+ * rectangle's four corners (planes are linear, so then over all of it), and
+ * a pixel still complex gets the polygon at its centre (found as without
+ * anti-aliasing, so the visible-polygon map is the same) and the fragments
+ * ht__antialias_pixel() finds among its surrounders and intersecting
+ * polygons. */
 
 typedef struct edge {
-    double x_top, dx_dy, y_top, y_bottom;
+    double x_top, x_bottom, dx_dy, y_top, y_bottom;
     int32_t k;
-    int32_t dir;   /* winding contribution: +1 downwards (y grows), -1 upwards */
+    int32_t dir;   /* winding contribution: +1 downwards (y grows), -1 upwards, 0 horizontal */
 } edge;
 
 typedef struct crossing {
@@ -35,12 +52,19 @@ typedef struct crossing {
     int32_t dir;
 } crossing;
 
+/* The x-interval an edge covers in the row's band (anti-aliasing). */
+typedef struct footprint {
+    double lo, hi;
+    int32_t k;
+} footprint;
+
 /* A polygon on the current row: its crossings, sorted by x, and their
- * winding suffix sums, suffix[i] = sum of dir over crossings i.. */
+ * winding suffix sums, suffix[i] = sum of dir over crossings i..; with
+ * anti-aliasing also its merged footprints, sorted by x. */
 typedef struct row_polygon {
     int32_t k;
     int32_t first, count;
-    double x_min, x_max;
+    int32_t f_first, f_count;
 } row_polygon;
 
 typedef struct line_item {
@@ -52,16 +76,23 @@ typedef struct scanline {
     const ht_polygons *polygons;
     int32_t width;
     int shelve_hidden, three_part_list;
-    edge *edges;
+    int aa;              /* ht_options.aa */
+    double inset;        /* from a segment's ends (and the band's top and bottom)
+                            to its outermost samples: 0.5 without anti-aliasing */
+    const edge *edges;
+    int64_t n_edges;
     int32_t *active, *active_next;
     crossing *cross;
     int32_t *suffix;
+    footprint *fp;
     row_polygon *rows;
     line_item *list;
     int32_t *surround;
     int64_t surround_capacity;
     int32_t n_rows;
-    double yc;
+    double yc;           /* the row's centre line ... */
+    double y_lo, y_hi;   /* ... and its samples' y-range (both yc without anti-aliasing) */
+    ht__coverage cov;    /* anti-aliasing scratch of this band */
     ht_display_file *out;
     ht_stats *stats;
     int status;
@@ -73,6 +104,7 @@ typedef struct scanline {
 struct band {
     int32_t row_first, row_end;
     int64_t offset, capacity, n_entries;
+    int64_t fragment_offset, fragment_capacity, n_fragments;
     ht_stats stats;
     int status;
 };
@@ -88,14 +120,46 @@ static int levels_for(int32_t width, int32_t *root)
     return levels;
 }
 
-/* Per band of rows: crossings, current edges (two lists), suffix sums,
- * the row's polygons and list, the surrounder stack. */
-static size_t band_scratch(int64_t n, int64_t nv, int levels)
+static int64_t surround_capacity(int64_t n, int levels)
 {
+    return n * (levels + 1) + 1;
+}
+
+/* Per band of rows, largest alignment first: crossings, footprints
+ * (anti-aliasing), the row's list and polygons, current edges (two lists),
+ * suffix sums, the surrounder stack; then the coverage scratch
+ * (anti-aliasing).  See lay_out_band(). */
+static size_t band_base(int64_t n, int64_t nv, int levels, int aa)
+{
+    const size_t footprints = aa != 0 ? (size_t)nv : 0;
     const size_t bytes = (size_t)nv * (sizeof(crossing) + 3 * sizeof(int32_t))
+                       + footprints * sizeof(footprint)
                        + (size_t)n * (sizeof(row_polygon) + sizeof(line_item))
-                       + ((size_t)n * (size_t)(levels + 1) + 1) * sizeof(int32_t);
+                       + (size_t)surround_capacity(n, levels) * sizeof(int32_t);
     return (bytes + 15) & ~(size_t)15;
+}
+
+static size_t band_scratch(int64_t n, int64_t nv, int levels, int aa)
+{
+    return band_base(n, nv, levels, aa) + ht__coverage_scratch_size(n, aa);
+}
+
+static void lay_out_band(scanline *s, char *scratch, int64_t n, int64_t nv, int levels)
+{
+    s->cross = (crossing *)scratch;
+    s->fp = (footprint *)(s->cross + nv);
+    s->list = (line_item *)(s->fp + (s->aa != 0 ? nv : 0));
+    s->rows = (row_polygon *)(s->list + n);
+    s->active = (int32_t *)(s->rows + n);
+    s->active_next = s->active + nv;
+    s->suffix = s->active_next + nv;
+    s->surround = s->suffix + nv;
+    s->surround_capacity = surround_capacity(n, levels);
+    if (s->aa == 0) return;
+    ht__coverage_lay_out(&s->cov, scratch + band_base(n, nv, levels, s->aa), n, s->aa);
+    s->cov.xy = s->polygons->xy;
+    s->cov.offsets = s->polygons->offsets;
+    s->cov.planes = s->polygons->planes;
 }
 
 static int32_t band_threads(const ht_options *o)
@@ -111,7 +175,7 @@ size_t ht__scanline_scratch_size(int64_t n_polygons, int64_t n_vertices, const h
     const int32_t threads = band_threads(options);
     const size_t edges = ((size_t)n_vertices * sizeof(edge) + 15) & ~(size_t)15;
     const size_t jobs = threads > 1 ? (size_t)(4 * threads) * sizeof(struct band) : 0;
-    return edges + jobs + (size_t)threads * band_scratch(n_polygons, n_vertices, levels);
+    return edges + jobs + (size_t)threads * band_scratch(n_polygons, n_vertices, levels, options->aa);
 }
 
 static int by_top(const void *a, const void *b)
@@ -127,6 +191,14 @@ static int by_polygon_x(const void *a, const void *b)
     if (p->k != q->k) return p->k - q->k;
     if (p->x != q->x) return p->x < q->x ? -1 : 1;
     return p->dir - q->dir;
+}
+
+static int by_polygon_lo(const void *a, const void *b)
+{
+    const footprint *p = a, *q = b;
+    if (p->k != q->k) return p->k - q->k;
+    if (p->lo != q->lo) return p->lo < q->lo ? -1 : 1;
+    return (p->hi > q->hi) - (p->hi < q->hi);
 }
 
 static void flush_run(scanline *s)
@@ -160,10 +232,16 @@ static void emit_run(scanline *s, int32_t x, int32_t len, int32_t polygon)
     s->run_polygon = polygon;
 }
 
-static inline double key_at(const scanline *s, int32_t k, double x)
+static inline double key_xy(const scanline *s, int32_t k, double x, double y)
 {
     const double *p = s->polygons->planes + 3 * (size_t)k;
-    return p[0] * x + p[1] * s->yc + p[2];
+    return p[0] * x + p[1] * y + p[2];
+}
+
+/* The depth key of polygon k on the row's centre line. */
+static inline double key_at(const scanline *s, int32_t k, double x)
+{
+    return key_xy(s, k, x, s->yc);
 }
 
 /* Winding number of row polygon rp at x: crossings to the right of x. */
@@ -195,6 +273,105 @@ static inline int relation_1d(const scanline *s, const row_polygon *rp, double u
     return w != 0 ? HT_SURROUNDING : HT_DISJOINT;
 }
 
+/* Anti-aliasing: the relation of row polygon rp to the rectangle [u, v] x
+ * [y_lo, y_hi] of the band.  The centre line's crossings lie in the
+ * footprints, so with none of them in reach of [u, v] no crossing is in it
+ * either, and the winding number at u is that of all the rectangle. */
+static inline int relation_band(const scanline *s, const row_polygon *rp, double u, double v)
+{
+    const double lo = u - HT_SQUARE_MARGIN, hi = v + HT_SQUARE_MARGIN;
+    const int32_t end = rp->f_first + rp->f_count;
+    int32_t a = rp->f_first, b = end;
+    while (a < b) {  /* first footprint ending at or after lo (they are disjoint and sorted) */
+        const int32_t mid = (a + b) / 2;
+        if (s->fp[mid].hi >= lo) b = mid;
+        else a = mid + 1;
+    }
+    if (a < end && s->fp[a].lo <= hi) return HT_INTERSECTING;
+    return winding_at(s, rp, u) != 0 ? HT_SURROUNDING : HT_DISJOINT;
+}
+
+/* The points where the front surrounder f must be nearest for a segment to
+ * be simple, and f's keys there: the segment's two outermost samples on the
+ * centre line, or with anti-aliasing the four corners of its rectangle of
+ * the band (planes are linear: nearest at all four, nearest over all of it). */
+typedef struct corners {
+    double x[4], y[4], key[4];
+    int n;
+    int32_t f;
+} corners;
+
+static void front_corners(const scanline *s, int32_t f, double u, double v, corners *c)
+{
+    c->n = s->aa != 0 ? 4 : 2;
+    c->f = f;
+    for (int i = 0; i < c->n; i++) {
+        c->x[i] = (i & 1) ? v : u;
+        c->y[i] = (i & 2) ? s->y_hi : s->y_lo;
+        c->key[i] = key_xy(s, f, c->x[i], c->y[i]);
+    }
+}
+
+/* Is polygon q behind the front one at every corner (equal keys: the lower
+ * polygon number is in front)? */
+static inline int hidden(const scanline *s, const corners *c, int32_t q)
+{
+    for (int i = 0; i < c->n; i++) {
+        const double key = key_xy(s, q, c->x[i], c->y[i]);
+        if (!(key - c->key[i] > 0 || (key == c->key[i] && c->f < q))) return 0;
+    }
+    return 1;
+}
+
+/* The polygon nearest at (c, yc) on the centre line of the surrounders
+ * surround[s_lo .. top) and the list items [p_lo, p_end) whose crossings put
+ * c inside; -1 if none.  Ties go to the lower number. */
+static int32_t nearest_at_centre(const scanline *s, int64_t s_lo, int64_t top,
+                                 int64_t p_lo, int64_t p_end, double c)
+{
+    int32_t best = -1;
+    double best_key = INFINITY;
+    for (int64_t i = s_lo; i < top; i++) {
+        const int32_t k = s->rows[s->surround[i]].k;
+        const double key = key_at(s, k, c);
+        if (best < 0 || key < best_key || (key == best_key && k < best)) {
+            best = k;
+            best_key = key;
+        }
+    }
+    for (int64_t i = p_lo; i < p_end; i++) {
+        const row_polygon *rp = &s->rows[s->list[i].p];
+        const double key = key_at(s, rp->k, c);
+        if (best >= 0 && (key > best_key || (key == best_key && rp->k > best))) continue;
+        if (winding_at(s, rp, c) != 0) {
+            best = rp->k;
+            best_key = key;
+        }
+    }
+    return best;
+}
+
+/* A pixel still complex with anti-aliasing: the polygon at its centre (for
+ * the map) and the fragments of what is seen over its area, among its
+ * surrounders and the intersecting polygons not hidden. */
+static void antialias_pixel(scanline *s, int32_t x, int64_t s_lo, int64_t top,
+                            int64_t p_lo, int64_t p_seen)
+{
+    ht__coverage *c = &s->cov;
+    int n = 0;
+    for (int64_t i = s_lo; i < top; i++) {
+        c->cand[n] = s->rows[s->surround[i]].k;
+        c->cand_surrounds[n++] = 1;
+    }
+    for (int64_t i = p_lo; i < p_seen; i++) {
+        c->cand[n] = s->rows[s->list[i].p].k;
+        c->cand_surrounds[n++] = 0;
+    }
+    emit_run(s, x, 1, nearest_at_centre(s, s_lo, top, p_lo, p_seen, x + 0.5));
+    const int status = ht__antialias_pixel(c, x, s->run_row, n, s->out, s->stats);
+    if (status != HT_OK) s->status = status;
+}
+
 static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
                      int64_t s_lo, int64_t s_hi, int64_t p_lo, int64_t p_hi)
 {
@@ -205,7 +382,8 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
     stats->saved_by_three_part_list += s->n_rows - (p_hi - p_lo);
     line_item *list = s->list;
     int32_t *surround = s->surround;
-    const double u = x0 + 0.5, v = x0 + size - 0.5, c = x0 + 0.5 * size;
+    /* the segment's outermost samples, and its centre */
+    const double u = x0 + s->inset, v = x0 + size - s->inset, c = x0 + 0.5 * size;
 
     /* Classify the parent's intersecting polygons against the segment */
     int64_t p_end = p_hi, top = s_hi;
@@ -214,9 +392,11 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
         const line_item it = list[i];
         int r;
         if (it.x_max < u - HT_SQUARE_MARGIN || it.x_min > v + HT_SQUARE_MARGIN) {
-            /* beyond the polygon's crossings on the row: a row's crossings
-             * sum to zero, so the winding number there is zero */
+            /* beyond the polygon's crossings (footprints) on the row: a row's
+             * crossings sum to zero, so the winding number there is zero */
             r = HT_DISJOINT;
+        } else if (s->aa != 0) {
+            r = relation_band(s, &s->rows[it.p], u, v);
         } else {
             r = relation_1d(s, &s->rows[it.p], u, v);
         }
@@ -235,32 +415,15 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
         return;
     }
 
-    if (size == 1) {
-        int32_t best = -1;
-        double best_key = INFINITY;
-        for (int64_t i = s_lo; i < top; i++) {
-            const int32_t k = s->rows[surround[i]].k;
-            const double key = key_at(s, k, c);
-            if (best < 0 || key < best_key || (key == best_key && k < best)) {
-                best = k;
-                best_key = key;
-            }
-        }
-        for (int64_t i = p_lo; i < p_end; i++) {
-            const row_polygon *rp = &s->rows[list[i].p];
-            const double key = key_at(s, rp->k, c);
-            if (best >= 0 && (key > best_key || (key == best_key && rp->k > best))) continue;
-            if (winding_at(s, rp, c) != 0) {
-                best = rp->k;
-                best_key = key;
-            }
-        }
-        emit_run(s, x0, 1, best);
+    /* A pixel sampled at its centre only: the polygon nearest there */
+    if (size == 1 && s->aa == 0) {
+        emit_run(s, x0, 1, nearest_at_centre(s, s_lo, top, p_lo, p_end, c));
         return;
     }
 
+    int64_t p_seen = p_end;  /* part 2 not hidden: [p_lo, p_seen) */
     if (top > s_lo) {
-        /* the front surrounder: nearest at the centre; in front at both ends? */
+        /* the front surrounder: nearest at the centre; in front at the corners? */
         int32_t front = surround[s_lo];
         double front_key = key_at(s, s->rows[front].k, c);
         for (int64_t i = s_lo + 1; i < top; i++) {
@@ -272,14 +435,12 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
             }
         }
         const int32_t fk = s->rows[front].k;
-        const double fu = key_at(s, fk, u), fv = key_at(s, fk, v);
-#define HIDDEN(q) ((key_at(s, q, u) - fu > 0 || (key_at(s, q, u) == fu && fk < (q))) \
-                && (key_at(s, q, v) - fv > 0 || (key_at(s, q, v) == fv && fk < (q))))
-        int64_t p_seen = p_end;
+        corners at;
+        front_corners(s, fk, u, v, &at);
         for (int64_t i = p_lo; i < p_seen;) {
             const line_item it = list[i];
             stats->depth_tests++;
-            if (HIDDEN(s->rows[it.p].k)) {
+            if (hidden(s, &at, s->rows[it.p].k)) {
                 list[i] = list[--p_seen];
                 list[p_seen] = it;
             } else {
@@ -290,7 +451,7 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
         for (int64_t i = s_lo; i < top; i++) {
             if (surround[i] == front) continue;
             stats->depth_tests++;
-            if (!HIDDEN(s->rows[surround[i]].k)) visible++;
+            if (!hidden(s, &at, s->rows[surround[i]].k)) visible++;
         }
         if (p_seen == p_lo && visible == 0) {
             emit_run(s, x0, size, fk);
@@ -307,13 +468,19 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
                 }
                 int64_t n = base;
                 for (int64_t i = s_lo; i < top; i++)
-                    if (surround[i] == front || !HIDDEN(s->rows[surround[i]].k))
+                    if (surround[i] == front || !hidden(s, &at, s->rows[surround[i]].k))
                         surround[n++] = surround[i];
                 s_lo = base;
                 top = n;
             }
         }
-#undef HIDDEN
+    }
+
+    /* Anti-aliasing: a pixel still complex gets the share of its area each
+     * polygon is seen in */
+    if (size == 1) {
+        antialias_pixel(s, x0, s_lo, top, p_lo, p_seen);
+        return;
     }
 
     const int32_t half = size / 2;
@@ -324,6 +491,125 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
             visit_1d(s, level + 1, x, half, s_lo, top, p_lo, p_end);
         else
             visit_1d(s, level + 1, x, half, top, top, 0, s->n_rows);
+    }
+}
+
+/* --- A row's edges, crossings and footprints -------------------------------- */
+
+/* Does edge g, whose top the row has reached, still reach its samples?  The
+ * centre line counts crossings half-open in y, as the winding rule does; the
+ * band of anti-aliasing is closed: touching it counts. */
+static inline int reaches_row(const scanline *s, const edge *g)
+{
+    return s->aa != 0 ? g->y_bottom >= s->y_lo : g->y_bottom > s->yc;
+}
+
+/* Enter the edges whose top the row has reached; drop the finished. */
+static void advance_edges(scanline *s, int64_t *next_edge, int64_t *n_active)
+{
+    const edge *edges = s->edges;
+    int64_t kept = 0;
+    for (int64_t i = 0; i < *n_active; i++)
+        if (reaches_row(s, &edges[s->active[i]])) s->active_next[kept++] = s->active[i];
+    while (*next_edge < s->n_edges && edges[*next_edge].y_top <= s->y_hi) {
+        if (reaches_row(s, &edges[*next_edge])) s->active_next[kept++] = (int32_t)*next_edge;
+        ++*next_edge;
+    }
+    int32_t *swap = s->active;
+    s->active = s->active_next;
+    s->active_next = swap;
+    *n_active = kept;
+}
+
+/* Crossings of the row's centre line, grouped by polygon, sorted by x, with
+ * their suffix sums; returns their number.  (With anti-aliasing the current
+ * edges are those of the band: only those crossing the centre line count.) */
+static int64_t centre_crossings(scanline *s, int64_t n_active)
+{
+    const double yc = s->yc;
+    int64_t m = 0;
+    for (int64_t i = 0; i < n_active; i++) {
+        const edge *g = &s->edges[s->active[i]];
+        if (!(g->y_top <= yc && yc < g->y_bottom)) continue;
+        s->cross[m].x = g->x_top + (yc - g->y_top) * g->dx_dy;
+        s->cross[m].k = g->k;
+        s->cross[m].dir = g->dir;
+        m++;
+    }
+    qsort(s->cross, (size_t)m, sizeof(crossing), by_polygon_x);
+    for (int64_t i = m - 1; i >= 0; i--) {
+        const int same = i + 1 < m && s->cross[i + 1].k == s->cross[i].k;
+        s->suffix[i] = s->cross[i].dir + (same ? s->suffix[i + 1] : 0);
+    }
+    return m;
+}
+
+/* Polygon k onto the row's polygons and its list, spanning [x_min, x_max]. */
+static row_polygon *add_row_polygon(scanline *s, int32_t k, double x_min, double x_max)
+{
+    const int32_t p = s->n_rows++;
+    row_polygon *rp = &s->rows[p];
+    rp->k = k;
+    rp->f_first = rp->f_count = 0;
+    s->list[p].x_min = x_min;
+    s->list[p].x_max = x_max;
+    s->list[p].p = p;
+    return rp;
+}
+
+/* The row's polygons: those crossing the centre line. */
+static void rows_from_crossings(scanline *s, int64_t n_cross)
+{
+    for (int64_t i = 0; i < n_cross;) {
+        int64_t j = i;
+        while (j < n_cross && s->cross[j].k == s->cross[i].k) j++;
+        row_polygon *rp = add_row_polygon(s, s->cross[i].k, s->cross[i].x, s->cross[j - 1].x);
+        rp->first = (int32_t)i;
+        rp->count = (int32_t)(j - i);
+        i = j;
+    }
+}
+
+/* The x-interval edge g covers in the band [y_lo, y_hi] it meets: between its
+ * x where it enters and where it leaves the band (its own ends inside). */
+static void band_footprint(const edge *g, double y_lo, double y_hi, footprint *f)
+{
+    double xa = g->x_top, xb = g->x_bottom;
+    if (isfinite(g->dx_dy)) {  /* else so nearly horizontal that all of it is taken */
+        if (g->y_top < y_lo) xa = g->x_top + (y_lo - g->y_top) * g->dx_dy;
+        if (g->y_bottom > y_hi) xb = g->x_top + (y_hi - g->y_top) * g->dx_dy;
+    }
+    f->lo = fmin(xa, xb);
+    f->hi = fmax(xa, xb);
+    f->k = g->k;
+}
+
+/* Anti-aliasing: the row's polygons are those meeting the band, each with
+ * its footprints merged into disjoint intervals sorted by x, and its
+ * crossings of the centre line (which is in the band, so they are a subset). */
+static void rows_from_footprints(scanline *s, int64_t n_cross, int64_t n_active)
+{
+    footprint *fp = s->fp;
+    for (int64_t i = 0; i < n_active; i++)
+        band_footprint(&s->edges[s->active[i]], s->y_lo, s->y_hi, &fp[i]);
+    qsort(fp, (size_t)n_active, sizeof(footprint), by_polygon_lo);
+    int64_t merged = 0, c = 0;
+    for (int64_t i = 0; i < n_active;) {
+        const int32_t k = fp[i].k;
+        const int64_t f_first = merged;
+        fp[merged] = fp[i++];
+        for (; i < n_active && fp[i].k == k; i++) {
+            if (fp[i].lo <= fp[merged].hi) fp[merged].hi = fmax(fp[merged].hi, fp[i].hi);
+            else fp[++merged] = fp[i];
+        }
+        merged++;
+        const int64_t first = c;
+        while (c < n_cross && s->cross[c].k == k) c++;
+        row_polygon *rp = add_row_polygon(s, k, fp[f_first].lo, fp[merged - 1].hi);
+        rp->first = (int32_t)first;
+        rp->count = (int32_t)(c - first);
+        rp->f_first = (int32_t)f_first;
+        rp->f_count = (int32_t)(merged - f_first);
     }
 }
 
@@ -343,75 +629,30 @@ static void run_band(const ht_polygons *polygons, const ht_options *options,
     s.width = options->width;
     s.shelve_hidden = options->shelve_hidden != 0;
     s.three_part_list = options->three_part_list != 0;
-    s.edges = (edge *)edges;
-    s.cross = (crossing *)scratch;
-    s.rows = (row_polygon *)(s.cross + nv);
-    s.list = (line_item *)(s.rows + n);
-    s.active = (int32_t *)(s.list + n);
-    s.active_next = s.active + nv;
-    s.suffix = s.active_next + nv;
-    s.surround = s.suffix + nv;
-    s.surround_capacity = (int64_t)n * (levels + 1) + 1;
+    s.aa = options->aa;
+    /* samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares, or
+     * (exact) everywhere: how far in from a pixel's sides they lie */
+    s.inset = s.aa == 0 ? 0.5 : (s.aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -s.aa));
+    s.edges = edges;
+    s.n_edges = n_edges;
+    lay_out_band(&s, scratch, n, nv, levels);
     s.out = out;
     s.stats = stats;
     s.status = HT_OK;
 
-    /* The edges already entered by the band's first row */
     int64_t next_edge = 0, n_active = 0;
-    const double y_start = row_first + 0.5;
-    while (next_edge < n_edges && edges[next_edge].y_top <= y_start) {
-        if (edges[next_edge].y_bottom > y_start) s.active[n_active++] = (int32_t)next_edge;
-        next_edge++;
-    }
     for (int32_t row = row_first; row < row_end && s.status == HT_OK; row++) {
-        const double yc = row + 0.5;
-        s.yc = yc;
-        /* Enter the edges whose top the row has reached; drop the finished. */
-        int64_t kept = 0;
-        for (int64_t i = 0; i < n_active; i++)
-            if (edges[s.active[i]].y_bottom > yc) s.active_next[kept++] = s.active[i];
-        while (next_edge < n_edges && edges[next_edge].y_top <= yc) {
-            if (edges[next_edge].y_bottom > yc) s.active_next[kept++] = (int32_t)next_edge;
-            next_edge++;
-        }
-        int32_t *swap = s.active;
-        s.active = s.active_next;
-        s.active_next = swap;
-        n_active = kept;
-
-        /* Crossings of the row's centre line, grouped by polygon, sorted by x */
-        for (int64_t i = 0; i < n_active; i++) {
-            const edge *g = &edges[s.active[i]];
-            s.cross[i].x = g->x_top + (yc - g->y_top) * g->dx_dy;
-            s.cross[i].k = g->k;
-            s.cross[i].dir = g->dir;
-        }
-        qsort(s.cross, (size_t)n_active, sizeof(crossing), by_polygon_x);
-        int32_t n_rows = 0;
-        for (int64_t i = 0; i < n_active;) {
-            int64_t j = i;
-            while (j < n_active && s.cross[j].k == s.cross[i].k) j++;
-            int32_t sum = 0;
-            for (int64_t m = j - 1; m >= i; m--) {
-                sum += s.cross[m].dir;
-                s.suffix[m] = sum;
-            }
-            row_polygon *rp = &s.rows[n_rows];
-            rp->k = s.cross[i].k;
-            rp->first = (int32_t)i;
-            rp->count = (int32_t)(j - i);
-            rp->x_min = s.cross[i].x;
-            rp->x_max = s.cross[j - 1].x;
-            s.list[n_rows].x_min = rp->x_min;
-            s.list[n_rows].x_max = rp->x_max;
-            s.list[n_rows].p = n_rows;
-            n_rows++;
-            i = j;
-        }
-        s.n_rows = n_rows;
+        s.yc = row + 0.5;
+        s.y_lo = row + s.inset;
+        s.y_hi = row + 1.0 - s.inset;
+        advance_edges(&s, &next_edge, &n_active);
+        const int64_t n_cross = centre_crossings(&s, n_active);
+        s.n_rows = 0;
+        if (s.aa != 0) rows_from_footprints(&s, n_cross, n_active);
+        else rows_from_crossings(&s, n_cross);
         s.run_len = 0;
         s.run_row = row;
-        visit_1d(&s, 0, 0, root, 0, 0, 0, n_rows);
+        visit_1d(&s, 0, 0, root, 0, 0, 0, s.n_rows);
         flush_run(&s);
     }
     *status = s.status;
@@ -450,10 +691,13 @@ static void *band_thread(void *arg)
         memset(&region, 0, sizeof region);
         region.entries = w->out->entries + b->offset;
         region.entries_capacity = b->capacity;
+        region.fragments = w->out->fragments ? w->out->fragments + b->fragment_offset : NULL;
+        region.fragments_capacity = b->fragment_capacity;
         memset(&b->stats, 0, sizeof b->stats);
         run_band(w->polygons, w->options, w->edges, w->n_edges, me->scratch,
                  b->row_first, b->row_end, &region, &b->stats, &b->status);
         b->n_entries = region.n_entries;
+        b->n_fragments = region.n_fragments;
     }
 }
 
@@ -467,7 +711,8 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     stats->levels = levels;
     const int32_t threads = band_threads(options);
 
-    /* The edges, sorted by top y; horizontal ones never cross a row's centre. */
+    /* The edges, sorted by top y.  Horizontal ones never cross a row's
+     * centre line; the band of anti-aliasing needs them. */
     edge *edges = (edge *)scratch;
     int64_t n_edges = 0;
     const double *xy = polygons->xy;
@@ -476,20 +721,22 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
         for (int64_t i = b; i < e; i++) {
             const int64_t j = i + 1 < e ? i + 1 : b;
             const double ax = xy[2 * i], ay = xy[2 * i + 1], bx = xy[2 * j], by = xy[2 * j + 1];
-            if (ay == by) continue;
+            const int horizontal = ay == by;
+            if (horizontal && options->aa == 0) continue;
             edge *g = &edges[n_edges++];
             const int down = by > ay;
             g->y_top = down ? ay : by;
             g->y_bottom = down ? by : ay;
             g->x_top = down ? ax : bx;
-            g->dx_dy = (bx - ax) / (by - ay);
+            g->x_bottom = down ? bx : ax;
+            g->dx_dy = horizontal ? 0.0 : (bx - ax) / (by - ay);
             g->k = (int32_t)k;
-            g->dir = down ? 1 : -1;
+            g->dir = horizontal ? 0 : (down ? 1 : -1);
         }
     }
     qsort(edges, (size_t)n_edges, sizeof(edge), by_top);
     char *rest = (char *)scratch + (((size_t)nv * sizeof(edge) + 15) & ~(size_t)15);
-    const size_t per = band_scratch(n, nv, levels);
+    const size_t per = band_scratch(n, nv, levels, options->aa);
 
     if (threads == 1) {
         int status;
@@ -510,7 +757,8 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     w.out = out;
     const int32_t height = options->height;
     int n_bands = 4 * threads < height ? 4 * threads : height;
-    int64_t offset = 0;
+    const int64_t pixels = (int64_t)height * options->width;
+    int64_t offset = 0, fragment_offset = 0;
     for (int i = 0; i < n_bands; i++) {
         struct band *b = &w.bands[i];
         b->row_first = (int32_t)((int64_t)height * i / n_bands);
@@ -518,6 +766,13 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
         b->offset = offset;
         b->capacity = (int64_t)(b->row_end - b->row_first) * options->width;
         offset += b->capacity;
+        /* fragments: each band a share of the room as large as its share of
+         * pixels (the product taken apart, so that it cannot overflow) */
+        b->fragment_offset = fragment_offset;
+        b->fragment_capacity = out->fragments ? out->fragments_capacity / pixels * b->capacity
+                                                + out->fragments_capacity % pixels * b->capacity / pixels
+                                              : 0;
+        fragment_offset += b->fragment_capacity;
     }
     if (offset > out->entries_capacity) return HT_ERR_CAPACITY;
     w.n_bands = n_bands;
@@ -535,23 +790,22 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
     pthread_mutex_destroy(&w.lock);
 
-    int64_t written = 0;
+    /* The bands' records in row order, as one thread writes them */
+    int64_t written = 0, written_fragments = 0;
     for (int i = 0; i < n_bands; i++) {
         struct band *b = &w.bands[i];
         if (b->status != HT_OK) return b->status;
         memmove(out->entries + written, out->entries + b->offset,
                 (size_t)b->n_entries * sizeof(ht_entry));
         written += b->n_entries;
-        for (int l = 0; l < 32; l++) {
-            stats->squares_per_level[l] += b->stats.squares_per_level[l];
-            stats->polygons_per_level[l] += b->stats.polygons_per_level[l];
+        if (b->n_fragments) {
+            memmove(out->fragments + written_fragments, out->fragments + b->fragment_offset,
+                    (size_t)b->n_fragments * sizeof(ht_fragment));
+            written_fragments += b->n_fragments;
         }
-        stats->classification_tests += b->stats.classification_tests;
-        stats->edge_tests += b->stats.edge_tests;
-        stats->depth_tests += b->stats.depth_tests;
-        stats->polygons_shelved += b->stats.polygons_shelved;
-        stats->saved_by_three_part_list += b->stats.saved_by_three_part_list;
+        ht__add_stats(stats, &b->stats);
     }
     out->n_entries = written;
+    out->n_fragments = written_fragments;
     return HT_OK;
 }

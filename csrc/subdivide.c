@@ -90,8 +90,7 @@ static int options_valid(const ht_options *o)
     return o && o->width >= 1 && o->height >= 1
         && o->width <= HT_MAX_SIDE && o->height <= HT_MAX_SIDE
         && o->method >= HT_METHOD_QUAD && o->method <= HT_METHOD_SCANLINE
-        && (o->aa == HT_AA_EXACT || (o->aa >= 0 && o->aa <= 8))
-        && !(o->aa != 0 && o->method == HT_METHOD_SCANLINE);
+        && (o->aa == HT_AA_EXACT || (o->aa >= 0 && o->aa <= 8));
 }
 
 static size_t surround_capacity(int64_t n, int32_t levels)
@@ -330,17 +329,7 @@ static double positive_share(const subdivision *s, int32_t j, int32_t i,
 
 static void emit_fragment(subdivision *s, int32_t x, int32_t y, int32_t polygon, double weight)
 {
-    ht_display_file *out = s->out;
-    if (out->n_fragments >= out->fragments_capacity) {
-        s->status = HT_ERR_CAPACITY;
-        return;
-    }
-    ht_fragment *f = &out->fragments[out->n_fragments++];
-    f->weight = weight;
-    f->x = x;
-    f->y = y;
-    f->polygon = polygon;
-    f->unused = 0;
+    if (ht__push_fragment(s->out, x, y, polygon, weight) != HT_OK) s->status = HT_ERR_CAPACITY;
 }
 
 /* With anti-aliasing, the pixels a one-line square's line passes through
@@ -784,15 +773,8 @@ static void antialias(subdivision *s, int32_t x0, int32_t y0,
         c->cand_surrounds[n++] = 0;
     }
     emit(s, x0, y0, 1, nearest_at(s, s_lo, top, p_lo, p_seen, x0 + 0.5, y0 + 0.5));
-    c->tests = 0;
-    const int exact = ht__pixel_coverage(c, x0, y0, c->cand, c->cand_surrounds, n);
-    s->stats->aa_pixels++;
-    s->stats->aa_tests += c->tests;
-    if (s->aa == HT_AA_EXACT && !exact) s->stats->aa_exact_fallbacks++;
-    for (int i = 0; i < c->n_acc; i++) {
-        if (!(c->acc_area[i] > 0)) continue;
-        emit_fragment(s, x0, y0, c->acc_polygon[i], c->acc_area[i]);
-    }
+    const int status = ht__antialias_pixel(c, x0, y0, n, s->out, s->stats);
+    if (status != HT_OK) s->status = status;
 }
 
 static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t size,
@@ -1215,7 +1197,7 @@ static void *work(void *arg)
     }
 }
 
-static void add_stats(ht_stats *into, const ht_stats *from)
+void ht__add_stats(ht_stats *into, const ht_stats *from)
 {
     for (int l = 0; l < 32; l++) {
         into->squares_per_level[l] += from->squares_per_level[l];
@@ -1284,7 +1266,7 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
                     (size_t)j->n_fragments * sizeof(ht_fragment));
             wf += j->n_fragments;
         }
-        add_stats(stats, &j->stats);
+        ht__add_stats(stats, &j->stats);
     }
     for (; te < frontier_out->n_entries; te++) out->entries[we++] = frontier_out->entries[te];
     for (; tg < frontier_out->n_segments; tg++) out->segments[wg++] = frontier_out->segments[tg];

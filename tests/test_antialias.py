@@ -7,7 +7,10 @@ from halftone.scene import parse_scene
 from random_scenes import random_scene
 from reference import reference_ids
 
-# Orthographic, 1 world unit = 1 pixel: pixel column j covers x in [j - 4, j - 3).
+METHODS = ["quad", "edge", "scanline"]
+
+# Orthographic, 1 world unit = 1 pixel: pixel column j covers x in [j - 4, j - 3),
+# pixel row i covers y in [3 - i, 4 - i) (y up).
 CAMERA = {"projection": "orthographic", "scale": 4}
 
 
@@ -20,7 +23,7 @@ def rect(x0, x1, y0, y1, z=0.0, color=1.0):
     return {"vertices": [[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]], "color": color}
 
 
-@pytest.mark.parametrize("method", ["quad", "edge"])
+@pytest.mark.parametrize("method", METHODS)
 def test_half_covered_pixel_is_one_half(method):
     scene = parse_scene(flat([rect(0.5, 10, -10, 10)]))
     image = render(scene, RenderOptions(aa="exact", method=method)).image
@@ -28,7 +31,7 @@ def test_half_covered_pixel_is_one_half(method):
     assert (image[:, 5:] == 1).all() and (image[:, :4] == 0).all()
 
 
-@pytest.mark.parametrize("method", ["quad", "edge"])
+@pytest.mark.parametrize("method", METHODS)
 def test_exact_coverage_of_a_triangle_corner(method):
     # The triangle x + y < -2.75 cut from the pixel [-3,-2] x [0,1]... in screen space the
     # pixel (row 4, column 1) is x in [-3, -2], y in [-1, 0]; the hypotenuse x - y = -2.5
@@ -39,23 +42,65 @@ def test_exact_coverage_of_a_triangle_corner(method):
     assert abs(image[4, 1] - 0.125) < 1e-9
 
 
-def test_two_overlapping_polygons_by_hand():
+@pytest.mark.parametrize("method", METHODS)
+def test_two_overlapping_polygons_by_hand(method):
     # Back (gray 0.5) covers all of pixel (3, 4) = x in [0, 1], y in [0, 1];
     # front (white) covers its right 0.3: 0.3 * 1 + 0.7 * 0.5 = 0.65.
     back = rect(-10, 10, -10, 10, z=0.0, color=0.5)
     front = rect(0.7, 10, -10, 10, z=1.0, color=1.0)
-    for aa in ("exact",):
-        image = render(parse_scene(flat([back, front])), RenderOptions(aa=aa)).image
-        assert abs(image[3, 4] - 0.65) < 1e-9
+    image = render(parse_scene(flat([back, front])), RenderOptions(aa="exact", method=method)).image
+    assert abs(image[3, 4] - 0.65) < 1e-9
     # Interpenetrating: z = x - 0.5 against z = 0 inside pixel x in [0, 1]: each half.
     tilted = {"vertices": [[-10, -10, -10.5], [10, -10, 9.5], [10, 10, 9.5], [-10, 10, -10.5]], "color": 1.0}
     image = render(parse_scene(flat([rect(-10, 10, -10, 10, color=0.0), tilted])),
-                   RenderOptions(aa="exact")).image
+                   RenderOptions(aa="exact", method=method)).image
     assert abs(image[3, 4] - 0.5) < 1e-9
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_a_sliver_between_pixel_centres_is_seen(method):
+    # y in [0.7, 0.9] across the frame: in row 3 (y in [0, 1]) but clear of its
+    # centre line y = 0.5, so sampling at centres never sees it.  Its only
+    # edges in the frame are level ones: 0.2 of each pixel of the row exactly;
+    # with 4 x 4 samples (rows at y = 0.125, 0.375, 0.625, 0.875) one row of four.
+    scene = parse_scene(flat([rect(-10, 10, 0.7, 0.9)]))
+    assert (render(scene, RenderOptions(method=method)).image == 0).all()
+    exact = render(scene, RenderOptions(aa="exact", method=method))
+    assert np.abs(exact.image[3] - 0.2).max() < 1e-9
+    assert (np.delete(exact.image, 3, axis=0) == 0).all()
+    assert exact.stats["aa_pixels"] == 8
+    assert (exact.ids == -1).all()  # the map is still what the centres see
+    sampled = render(scene, RenderOptions(aa=2, method=method)).image
+    assert np.abs(sampled[3] - 0.25).max() < 1e-12
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_vertex_poking_into_a_pixel_below_its_centre(method):
+    # Apex at y = 0.25 in row 3 (y in [0, 1]), base at y = -0.75 from x = 0 to
+    # 1 (column 4): above y = 0 a similar triangle of height 0.25, base 0.25
+    # (area 1/32) in pixel (3, 4); the rest, 1/2 - 1/32, in pixel (4, 4).
+    tri = {"vertices": [[0, -0.75, 0], [1, -0.75, 0], [0.5, 0.25, 0]], "color": 1.0}
+    image = render(parse_scene(flat([tri])), RenderOptions(aa="exact", method=method)).image
+    assert abs(image[3, 4] - 1 / 32) < 1e-9
+    assert abs(image[4, 4] - (0.5 - 1 / 32)) < 1e-9
+    touched = np.zeros_like(image, dtype=bool)
+    touched[3:5, 4] = True
+    assert (image[~touched] == 0).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_line_of_intersection_between_pixel_centres_is_seen(method):
+    # z = y - 0.8 cuts z = 0 along y = 0.8, in row 3 (y in [0, 1]) above its
+    # centre line: the tilted (white) one is in front in the top 0.2 of it.
+    tilted = {"vertices": [[-10, -10, -10.8], [10, -10, -10.8], [10, 10, 9.2], [-10, 10, 9.2]], "color": 1.0}
+    scene = parse_scene(flat([rect(-10, 10, -10, 10, color=0.0), tilted]))
+    image = render(scene, RenderOptions(aa="exact", method=method)).image
+    assert np.abs(image[3] - 0.2).max() < 1e-9
+    assert (image[:3] == 1).all() and (image[4:] == 0).all()
+
+
 @pytest.mark.parametrize("aa", [1, 2, 3, "exact"])
-@pytest.mark.parametrize("method", ["quad", "edge"])
+@pytest.mark.parametrize("method", METHODS)
 def test_one_polygon_filling_the_frame_is_unchanged(aa, method):
     scene = parse_scene({"width": 40, "height": 30, "polygons": [rect(-50, 50, -50, 50, color=0.7)]})
     plain = render(scene, RenderOptions(method=method)).image
@@ -74,40 +119,63 @@ def _reference_flat(d, samples=16):
     return picture.reshape(h, samples, w, samples, 3).mean(axis=(1, 3))
 
 
-@pytest.mark.parametrize("seed,projection", [(2, "perspective"), (9, "orthographic")])
-def test_error_falls_as_levels_grow(seed, projection):
+def _flat_random_scene(seed, projection):
     d = random_scene(seed, n_polygons=60, projection=projection, width=40, height=32)
     for p in d["polygons"]:
         p["color"] = [float(c) for c in np.random.default_rng(len(p["vertices"])).uniform(0, 1, 3)]
     d["mode"] = "flat"
+    return d
+
+
+@pytest.mark.parametrize("seed,projection", [(2, "perspective"), (9, "orthographic")])
+def test_error_falls_as_levels_grow(seed, projection):
+    d = _flat_random_scene(seed, projection)
     want = _reference_flat(d, samples=32)
-    errors = {}
-    for aa in (0, 1, 2, 3, "exact"):
-        image = render(parse_scene(d), RenderOptions(aa=aa)).image
-        errors[aa] = float(np.sqrt(((image - want) ** 2).mean()))
-    assert errors[1] < errors[0] and errors[2] < errors[1] and errors[3] < errors[2]
-    # exact is the true area average; the reference itself is a 32 x 32 sampling
-    assert errors["exact"] < errors[3] and errors["exact"] < 0.01
+    scene = parse_scene(d)
+    for method in METHODS:
+        errors = {}
+        for aa in (0, 1, 2, 3, "exact"):
+            image = render(scene, RenderOptions(aa=aa, method=method)).image
+            errors[aa] = float(np.sqrt(((image - want) ** 2).mean()))
+        assert errors[1] < errors[0] and errors[2] < errors[1] and errors[3] < errors[2], (method, errors)
+        # exact is the true area average; the reference itself is a 32 x 32 sampling
+        assert errors["exact"] < errors[3] and errors["exact"] < 0.01, (method, errors)
 
 
-def test_the_map_is_the_same_with_anti_aliasing():
+@pytest.mark.parametrize("seed,projection", [(2, "perspective"), (9, "orthographic"), (4, "perspective")])
+def test_the_methods_give_the_same_anti_aliased_picture(seed, projection):
+    # The sub-pixel part is the same code for all three (the same samples, or
+    # exact areas), so only rounding in the exact areas may differ.
+    scene = parse_scene(_flat_random_scene(seed, projection))
+    for aa in (1, 2, 3, "exact"):
+        quad = render(scene, RenderOptions(aa=aa, method="quad"))
+        for method in ("edge", "scanline"):
+            other = render(scene, RenderOptions(aa=aa, method=method))
+            assert np.abs(other.image - quad.image).max() < 1e-9, (aa, method)
+            assert np.array_equal(other.ids, quad.ids)
+        assert quad.stats["aa_pixels"] > 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_the_map_is_the_same_with_anti_aliasing(method):
     d = random_scene(4, n_polygons=150, projection="perspective", width=64, height=48)
     scene = parse_scene(d)
-    ids = render(scene).ids
+    ids = render(scene, RenderOptions(method=method)).ids
     for aa in (2, "exact"):
-        assert np.array_equal(render(scene, RenderOptions(aa=aa)).ids, ids)
+        assert np.array_equal(render(scene, RenderOptions(aa=aa, method=method)).ids, ids)
 
 
 @pytest.mark.parametrize("aa", [2, "exact"])
-def test_threads_change_nothing_with_anti_aliasing(aa):
+@pytest.mark.parametrize("method", METHODS)
+def test_threads_change_nothing_with_anti_aliasing(method, aa):
     d = random_scene(6, n_polygons=200, projection="perspective", width=160, height=120)
     scene = parse_scene(d)
-    one = render(scene, RenderOptions(aa=aa))
-    two = render(scene, RenderOptions(aa=aa, threads=2))
-    assert np.array_equal(one.image, two.image)
-    assert one.display_file.fragments.tobytes() == two.display_file.fragments.tobytes()
-
-
-def test_scanline_refuses_anti_aliasing():
-    with pytest.raises(ValueError, match="--aa needs --method quad or edge"):
-        render(parse_scene(flat([rect(0, 1, 0, 1)])), RenderOptions(aa=2, method="scanline"))
+    one = render(scene, RenderOptions(aa=aa, method=method))
+    assert len(one.display_file.fragments) > 0
+    for threads in (2, 3):
+        many = render(scene, RenderOptions(aa=aa, method=method, threads=threads))
+        assert np.array_equal(one.image, many.image)
+        assert one.display_file.entries.tobytes() == many.display_file.entries.tobytes()
+        assert one.display_file.fragments.tobytes() == many.display_file.fragments.tobytes()
+        for name in ("aa_pixels", "aa_tests", "aa_exact_fallbacks"):
+            assert one.stats[name] == many.stats[name]

@@ -72,6 +72,18 @@ def test_same_scene_same_bytes(scene_file, tmp_path):
     assert a.read_bytes() == b.read_bytes()
 
 
+@pytest.mark.parametrize("method", ["quad", "edge", "scanline"])
+def test_anti_aliasing_with_every_method(scene_file, tmp_path, method):
+    stats = tmp_path / "stats.json"
+    r = run("render", scene_file, "-o", tmp_path / "out.png", "--method", method, "--aa", "exact",
+            "--stats", stats)
+    assert r.exit_code == 0, r.output
+    s = json.loads(stats.read_text())
+    assert s["aa"] == "exact" and s["aa_pixels"] > 0 and s["display_file"]["fragments"] > 0
+    r = run("render", scene_file, "-o", tmp_path / "bad.png", "--method", method, "--aa", "9")
+    assert r.exit_code == 2 and "--aa must be 0 to 8 or 'exact'" in r.output
+
+
 def test_bad_scene_exit_2_one_line_no_output(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"polygons": [{"vertices": [[0, 0, 0], [1, 0], [0, 1, 0]]}]}))

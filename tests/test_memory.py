@@ -46,10 +46,11 @@ def test_threads_stay_under_the_bound(threads):
     check(bench_scenes.mesh_10k(256, 256), RenderOptions(threads=threads), threads=threads)
 
 
+@pytest.mark.parametrize("method", ["quad", "edge", "scanline"])
 @pytest.mark.parametrize("aa", [2, "exact"])
-def test_anti_aliasing_stays_under_the_bound(aa):
-    check(bench_scenes.few_large(256, 256), RenderOptions(aa=aa), aa=True)
-    check(bench_scenes.mesh_1k(256, 256), RenderOptions(aa=aa), aa=True)
+def test_anti_aliasing_stays_under_the_bound(aa, method):
+    check(bench_scenes.few_large(256, 256), RenderOptions(aa=aa, method=method), aa=True)
+    check(bench_scenes.mesh_1k(256, 256), RenderOptions(aa=aa, method=method), aa=True)
 
 
 def test_peak_grows_with_the_picture_and_is_steady():

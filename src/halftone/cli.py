@@ -26,7 +26,7 @@ class BadInput(click.ClickException):
         click.echo(f"halftone: error: {self.format_message()}", err=True)
 
 
-def _aa_option(value: str, method: str):
+def _aa_option(value: str):
     """--aa as RenderOptions.aa: 0..8 or "exact"; a clear error otherwise."""
     from halftone.kernel import aa_value
 
@@ -34,8 +34,6 @@ def _aa_option(value: str, method: str):
         aa_value(value)
     except ValueError as e:
         raise BadInput(str(e)) from None
-    if value != "0" and method == "scanline":
-        raise BadInput("--aa needs --method quad or edge: scan lines sample pixel centres only")
     return value if value == "exact" else int(value)
 
 
@@ -129,7 +127,7 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
         raise BadInput("no scenes to render: give scene files or --manifest")
     options = RenderOptions(width=width, height=height, mode=mode, falloff=falloff, highlight=highlight,
                             bit_depth=int(bit_depth) if bit_depth else None, method=method,
-                            threads=threads, aa=_aa_option(aa, method))
+                            threads=threads, aa=_aa_option(aa))
     single = output == "-" or (len(scene_list) == 1 and not batch.is_folder(output) and not scheduler)
     if single:
         if len(scene_list) > 1:

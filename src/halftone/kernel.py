@@ -168,8 +168,6 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     options.three_part_list = int(devices.three_part_list)
     options.threads = max(1, min(int(threads), 64))
     options.aa = aa_value(aa)
-    if options.aa != 0 and method == "scanline":
-        raise ValueError("--aa needs --method quad or edge: scan lines sample pixel centres only")
     size = lib.ht_subdivide_scratch_size(c.struct, options)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
