@@ -98,11 +98,11 @@ static void fail(const char *what)
 /* Scan a display file the kernel wrote and check the ids it gives. */
 static void scan_and_check(const ht_display_file *d, int32_t width, int32_t height, int64_t n_polygons)
 {
-    const size_t size = ht_scan_scratch_size(d->n_entries + d->n_segments, width, height);
+    const size_t size = ht_scan_scratch_size(d->n_entries + d->n_segments, width, height, 1);
     if (size == 0) fail("ht_scan_scratch_size refused a display file ht_subdivide wrote");
     void *scratch = xmalloc(size);
     int32_t *ids = xmalloc((size_t)width * height * sizeof *ids);
-    const int status = ht_scan(d, width, height, scratch, size, ids);
+    const int status = ht_scan(d, width, height, 1, scratch, size, ids);
     if (status != HT_OK) {
         snprintf(context + strlen(context), sizeof context - strlen(context), "; ht_scan status %d, %lld squares, "
                  "%lld segments", status, (long long)d->n_entries, (long long)d->n_segments);
@@ -118,8 +118,20 @@ static void scan_and_check(const ht_display_file *d, int32_t width, int32_t heig
     for (int64_t i = 0; i < (int64_t)width * height; i++)
         if (ids[i] < -1 || ids[i] >= n_polygons) fail("an id out of range");
     /* One byte short of scratch must be refused, not overrun. */
-    if (size > 1 && ht_scan(d, width, height, scratch, size - 1, ids) != HT_ERR_SCRATCH)
+    if (size > 1 && ht_scan(d, width, height, 1, scratch, size - 1, ids) != HT_ERR_SCRATCH)
         fail("ht_scan took too little scratch");
+    /* Bands of rows on threads: the same map */
+    const int32_t threads = 2 + (width + height) % 3;
+    const size_t banded_size = ht_scan_scratch_size(d->n_entries + d->n_segments, width, height, threads);
+    void *banded_scratch = xmalloc(banded_size);
+    int32_t *banded = xmalloc((size_t)width * height * sizeof *banded);
+    if (ht_scan(d, width, height, threads, banded_scratch, banded_size, banded) != HT_OK)
+        fail("ht_scan in bands refused what one band scanned");
+    if (ht_scan(d, width, height, 1, scratch, size, ids) != HT_OK
+        || memcmp(ids, banded, (size_t)width * height * sizeof *ids) != 0)
+        fail("ht_scan in bands differs from one band");
+    free(banded);
+    free(banded_scratch);
     free(ids);
     free(scratch);
 }
@@ -155,10 +167,11 @@ static void scan_made_up(reader *r)
         g->right = (int32_t)take(r, 4);
         if (take(r, 1) % 4 == 0) { g->x = 0; g->y = 0; g->w = width; g->h = height; }
     }
-    const size_t size = ht_scan_scratch_size(d.n_entries + d.n_segments, width, height);
+    const int32_t threads = 1 + (int32_t)(take(r, 1) % 4);
+    const size_t size = ht_scan_scratch_size(d.n_entries + d.n_segments, width, height, threads);
     void *scratch = xmalloc(size);
     int32_t *ids = xmalloc((size_t)width * height * sizeof *ids);
-    const int status = ht_scan(&d, width, height, scratch, size, ids);
+    const int status = ht_scan(&d, width, height, threads, scratch, size, ids);
     if (status != HT_OK && status != HT_ERR_TILING) fail("ht_scan: unexpected status on a made-up file");
     free(ids);
     free(scratch);

@@ -203,12 +203,13 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
                  ht_display_file *out, ht_stats *stats);
 
 /* Bytes of scratch ht_scan needs; 0 when the arguments are out of range. */
-size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height);
+size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height, int32_t threads);
 
 /* Scan a display file in raster order (top to bottom, left to right) into
- * the visible-polygon map ids[height][width].  Its squares and segments must
- * tile the image exactly (HT_ERR_TILING otherwise). */
-int ht_scan(const ht_display_file *display_file, int32_t width, int32_t height,
+ * the visible-polygon map ids[height][width], in bands of rows on `threads`
+ * threads (1 .. 64; the map is the same for any number).  Its squares and
+ * segments must tile the image exactly (HT_ERR_TILING otherwise). */
+int ht_scan(const ht_display_file *display_file, int32_t width, int32_t height, int32_t threads,
             void *scratch, size_t scratch_size, int32_t *ids);
 
 /* World polygons, for finding the back faces of closed surfaces (closed.c). */

@@ -1,5 +1,6 @@
 /* scan.c - the display file scanner: records in raster order into pixels. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "halftone.h"
@@ -12,9 +13,13 @@
  * records of a row, in x order, are exactly that row's runs.
  *
  * A segment (the edge method's square split by a line) is kept in the list
- * with its line's x on the current row, updated by dx/dy as each row is
- * entered ("the intermediate values are attained by updating x0 with
- * dx/dy"); pixels whose centre is left of it get the left polygon. */
+ * with its line; pixels whose centre is left of the line's x on the row get
+ * the left polygon.  The paper attains that x "by updating x0 with dx/dy"
+ * row by row; here it is x_first + (row - first row) * dx/dy, the record's
+ * own definition, so that no rounding accumulates down a tall square and a
+ * band of rows can start anywhere: bands of rows run on threads, each from
+ * the records current at its first row, and give the same pixels for any
+ * number of them. */
 
 /* A record's rectangle, whichever kind it is. */
 typedef struct rect {
@@ -23,20 +28,27 @@ typedef struct rect {
 
 /* A current record, with all the sweep needs of it by value, so that a row
  * reads its current records in order rather than chasing indices into the
- * display file: its run, the row it ends before, and its line (a segment)
- * or its polygon (left == right, a square). */
+ * display file: its run, its rows, and its line (a segment) or its polygon
+ * (left == right, a square). */
 typedef struct current_record {
-    double line_x, dx_dy;
-    int32_t x, w, y_end;
+    double x_first, dx_dy;
+    int32_t x, w, y, y_end;
     int32_t left, right;
-    int32_t is_segment;
+    int32_t is_segment, unused;
 } current_record;
 
-size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height)
+static int32_t scan_threads(int32_t threads, int32_t height)
+{
+    const int32_t t = threads < 1 ? 1 : (threads > 64 ? 64 : threads);
+    return t < height ? t : height;
+}
+
+size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height, int32_t threads)
 {
     if (n_records < 0 || n_records > INT32_MAX || width < 1 || height < 1) return 0;
     const size_t buckets = (size_t)(width > height ? width : height) + 1;
-    return 2 * (size_t)width * sizeof(current_record)
+    const size_t per_band = 2 * (size_t)width * sizeof(current_record) + (size_t)width * sizeof(int32_t);
+    return (size_t)scan_threads(threads, height) * ((per_band + 15) & ~(size_t)15)
          + (size_t)n_records * sizeof(rect)
          + (2 * (size_t)n_records + buckets) * sizeof(int32_t);
 }
@@ -60,23 +72,111 @@ static current_record enter(const ht_display_file *d, const rect *rects, int32_t
     const rect r = rects[i];
     c.x = r.x;
     c.w = r.w;
+    c.y = r.y;
     c.y_end = r.y + r.h;
+    c.unused = 0;
     if (i < d->n_entries) {
         c.left = c.right = d->entries[i].polygon;
-        c.line_x = c.dx_dy = 0;
+        c.x_first = c.dx_dy = 0;
         c.is_segment = 0;
     } else {
         const ht_segment *g = &d->segments[i - d->n_entries];
         c.left = g->left;
         c.right = g->right;
-        c.line_x = g->x_first;
+        c.x_first = g->x_first;
         c.dx_dy = g->dx_dy;
         c.is_segment = 1;
     }
     return c;
 }
 
-int ht_scan(const ht_display_file *d, int32_t width, int32_t height,
+/* The rows [row_first, row_end) of the sweep, from the records in raster
+ * order (order[], with count[y] the end of row y's), with scratch of its own. */
+typedef struct band {
+    const ht_display_file *d;
+    const rect *rects;
+    const int32_t *order, *count;
+    int32_t width, row_first, row_end;
+    current_record *current, *next;
+    int32_t *slot;
+    int32_t *ids;
+    int status;
+} band;
+
+static void *sweep(void *arg)
+{
+    band *b = arg;
+    const ht_display_file *d = b->d;
+    const rect *rects = b->rects;
+    const int32_t *order = b->order, *count = b->count;
+    const int32_t width = b->width;
+    current_record *current = b->current, *next = b->next;
+    b->status = HT_ERR_TILING;
+
+    /* The records begun above the band that reach into it, in x order */
+    int32_t n_current = 0, first = 0;
+    if (b->row_first > 0) {
+        const int32_t r0 = b->row_first;
+        for (int32_t x = 0; x < width; x++) b->slot[x] = -1;
+        first = count[r0 - 1];
+        for (int32_t i = 0; i < first; i++) {
+            const rect r = rects[order[i]];
+            if (r.y + r.h <= r0) continue;
+            if (b->slot[r.x] >= 0) return NULL;  /* two records overlap */
+            b->slot[r.x] = order[i];
+        }
+        for (int32_t x = 0; x < width; x++)
+            if (b->slot[x] >= 0) current[n_current++] = enter(d, rects, b->slot[x]);
+    }
+
+    for (int32_t y = b->row_first; y < b->row_end; y++) {
+        /* Merge the records that start on this row into the current ones,
+         * dropping those that ended on the row above; both are in x order. */
+        const int32_t last = count[y];
+        int32_t n_next = 0, a = 0, k = first;
+        while (a < n_current || k < last) {
+            if (a < n_current && current[a].y_end <= y) {
+                a++;
+                continue;
+            }
+            if (n_next >= width) return NULL;
+            if (a < n_current && (k >= last || current[a].x < rects[order[k]].x))
+                next[n_next++] = current[a++];
+            else
+                next[n_next++] = enter(d, rects, order[k++]);
+        }
+        first = last;
+        current_record *swap = current;
+        current = next;
+        next = swap;
+        n_current = n_next;
+
+        /* Write the row's runs, left to right */
+        int32_t *row = b->ids + (size_t)y * width;
+        int32_t x = 0;
+        for (int32_t i = 0; i < n_current; i++) {
+            const current_record *c = &current[i];
+            if (c->x != x) return NULL;  /* a gap or an overlap */
+            const int32_t end = c->x + c->w;
+            int32_t split = end;
+            if (c->is_segment) {
+                /* pixels with centre j + 0.5 < the line's x go left */
+                double at = ceil(c->x_first + (y - c->y) * c->dx_dy - 0.5);
+                if (at < c->x) at = c->x;
+                if (at > end) at = end;
+                split = (int32_t)at;
+            }
+            for (int32_t j = c->x; j < split; j++) row[j] = c->left;
+            for (int32_t j = split; j < end; j++) row[j] = c->right;
+            x = end;
+        }
+        if (x != width) return NULL;
+    }
+    b->status = HT_OK;
+    return NULL;
+}
+
+int ht_scan(const ht_display_file *d, int32_t width, int32_t height, int32_t threads,
             void *scratch, size_t scratch_size, int32_t *ids)
 {
     if (!d || !ids || width < 1 || height < 1 || d->n_entries < 0 || d->n_segments < 0
@@ -84,16 +184,20 @@ int ht_scan(const ht_display_file *d, int32_t width, int32_t height,
         || d->n_entries + d->n_segments > INT32_MAX)
         return HT_ERR_ARGUMENT;
     const int64_t n64 = d->n_entries + d->n_segments;
-    const size_t needed = ht_scan_scratch_size(n64, width, height);
+    const size_t needed = ht_scan_scratch_size(n64, width, height, threads);
     if (!scratch || scratch_size < needed) return HT_ERR_SCRATCH;
     const int32_t n = (int32_t)n64;
+    const int32_t n_bands = scan_threads(threads, height);
 
-    current_record *current = (current_record *)scratch;  /* [w] this row's */
-    current_record *next = current + width;                /* [w] the next's */
-    rect *rects = (rect *)(next + width);                  /* [n]            */
-    int32_t *by_x = (int32_t *)(rects + n);                /* [n] sorted by x */
-    int32_t *order = by_x + n;                             /* [n] ... then stably by y */
-    int32_t *count = order + n;                            /* [max(w, h) + 1] bucket starts */
+    char *at = scratch;
+    const size_t per_band = (2 * (size_t)width * sizeof(current_record) + (size_t)width * sizeof(int32_t)
+                             + 15) & ~(size_t)15;
+    char *bands_scratch = at;
+    at += (size_t)n_bands * per_band;
+    rect *rects = (rect *)at;                    /* [n]                             */
+    int32_t *by_x = (int32_t *)(rects + n);      /* [n] sorted by x                 */
+    int32_t *order = by_x + n;                   /* [n] ... then stably by y        */
+    int32_t *count = order + n;                  /* [max(w, h) + 1] bucket starts   */
 
     /* Check each record lies in the image and that together they cover it */
     int64_t area = 0;
@@ -123,52 +227,33 @@ int ht_scan(const ht_display_file *d, int32_t width, int32_t height,
     }
     /* count[y] is now the end of row y's records in order[] */
 
-    int32_t n_current = 0, first = 0;
-    for (int32_t y = 0; y < height; y++) {
-        /* Merge the records that start on this row into the current ones,
-         * dropping those that ended on the row above; both are in x order. */
-        const int32_t last = count[y];
-        int32_t n_next = 0, a = 0, b = first;
-        while (a < n_current || b < last) {
-            if (a < n_current && current[a].y_end <= y) {
-                a++;
-                continue;
-            }
-            if (n_next >= width) return HT_ERR_TILING;
-            if (a < n_current && (b >= last || current[a].x < rects[order[b]].x)) {
-                current_record c = current[a++];
-                c.line_x += c.dx_dy;  /* the paper's update: x += dx/dy */
-                next[n_next++] = c;
-            } else {
-                next[n_next++] = enter(d, rects, order[b++]);
-            }
-        }
-        first = last;
-        current_record *swap = current;
-        current = next;
-        next = swap;
-        n_current = n_next;
-
-        /* Write the row's runs, left to right */
-        int32_t *row = ids + (size_t)y * width;
-        int32_t x = 0;
-        for (int32_t i = 0; i < n_current; i++) {
-            const current_record *c = &current[i];
-            if (c->x != x) return HT_ERR_TILING;  /* a gap or an overlap */
-            const int32_t end = c->x + c->w;
-            int32_t split = end;
-            if (c->is_segment) {
-                /* pixels with centre j + 0.5 < line x go left */
-                double at = ceil(c->line_x - 0.5);
-                if (at < c->x) at = c->x;
-                if (at > end) at = end;
-                split = (int32_t)at;
-            }
-            for (int32_t j = c->x; j < split; j++) row[j] = c->left;
-            for (int32_t j = split; j < end; j++) row[j] = c->right;
-            x = end;
-        }
-        if (x != width) return HT_ERR_TILING;
+    band bands[64];
+    for (int32_t i = 0; i < n_bands; i++) {
+        band *b = &bands[i];
+        char *mine = bands_scratch + (size_t)i * per_band;
+        b->d = d;
+        b->rects = rects;
+        b->order = order;
+        b->count = count;
+        b->width = width;
+        b->row_first = (int32_t)((int64_t)height * i / n_bands);
+        b->row_end = (int32_t)((int64_t)height * (i + 1) / n_bands);
+        b->current = (current_record *)mine;
+        b->next = b->current + width;
+        b->slot = (int32_t *)(b->next + width);
+        b->ids = ids;
+        b->status = HT_ERR_TILING;
     }
+    pthread_t tids[64];
+    int started[64] = {0};
+    for (int32_t i = 1; i < n_bands; i++)
+        started[i] = pthread_create(&tids[i], NULL, sweep, &bands[i]) == 0;
+    sweep(&bands[0]);
+    for (int32_t i = 1; i < n_bands; i++) {
+        if (started[i]) pthread_join(tids[i], NULL);
+        else sweep(&bands[i]);  /* no thread to be had: here, after the rest */
+    }
+    for (int32_t i = 0; i < n_bands; i++)
+        if (bands[i].status != HT_OK) return bands[i].status;
     return HT_OK;
 }

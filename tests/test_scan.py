@@ -33,3 +33,36 @@ def test_scan_is_independent_of_record_order():
 def test_scan_refuses_records_that_do_not_tile(entries):
     with pytest.raises(KernelError, match="tile"):
         kernel.scan(np.array(entries, dtype=np.int32), 8, 8)
+
+
+def test_bands_of_rows_on_threads_give_the_same_map():
+    from halftone.bench_scenes import mesh_1k
+    from halftone.camera import make_view, project_polygons
+    from halftone.scene import parse_scene
+
+    scene = parse_scene(mesh_1k(200, 150))
+    view = make_view(scene.camera, 200, 150)
+    screen = project_polygons(scene.vertices, scene.offsets, view)
+    for method in ("quad", "edge", "scanline"):
+        d = kernel.subdivide(screen.kernel, 200, 150, method=method)
+        one = kernel.scan(d.entries, 200, 150, d.segments)
+        for threads in (2, 3, 7, 150, 64):
+            assert np.array_equal(kernel.scan(d.entries, 200, 150, d.segments, threads=threads), one)
+
+
+def test_a_tall_segment_takes_its_line_from_its_first_row_on_every_row():
+    # x on row r is x_first + (r - y) * dx_dy, evaluated, not summed row by row
+    segment = np.zeros(1, dtype=kernel.SEGMENT_DTYPE)
+    segment[0] = (0.1, 0.1, 0, 0, 8, 1000, 1, 2)   # x_first, dx_dy, x, y, w, h, left, right
+    for threads in (1, 4):
+        ids = kernel.scan(np.zeros((0, 5), dtype=np.int32), 8, 1000, segment, threads=threads)
+        for r in (0, 4, 5, 6, 30, 999):
+            split = int(np.clip(np.ceil(0.1 + r * 0.1 - 0.5), 0, 8))
+            assert (ids[r, :split] == 1).all() and (ids[r, split:] == 2).all(), r
+
+
+def test_bands_refuse_what_does_not_tile_too():
+    entries = np.array([[0, 0, 8, 4, 0], [0, 4, 4, 4, 1], [3, 4, 1, 4, 2], [5, 4, 3, 4, 3]], dtype=np.int32)
+    for threads in (2, 5):
+        with pytest.raises(KernelError, match="tile"):
+            kernel.scan(entries, 8, 8, threads=threads)

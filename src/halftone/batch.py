@@ -27,7 +27,7 @@ import numpy as np
 
 from halftone.errors import HalftoneError
 from halftone.image import encode_picture, encode_png, write_atomic
-from halftone.render import RenderOptions, render
+from halftone.render import RenderOptions, available_cores, render
 from halftone.scene import Scene, load_scene
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -285,6 +285,9 @@ class Executor(abc.ABC):
     """Runs render work somewhere and yields ``(job, Rendered or Failure, seconds)``
     in the order the work finishes.  ``stop()`` ends the taking of new jobs."""
 
+    #: renders this executor runs side by side here
+    workers = 1
+
     def __init__(self):
         self.stopped = False
 
@@ -317,10 +320,7 @@ class SerialExecutor(Executor):
 
 def default_jobs() -> int:
     """The number of cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
+    return available_cores()
 
 
 def _mp_context():
@@ -346,7 +346,7 @@ class ProcessExecutor(Executor):
 
     def __init__(self, jobs: int, task: Callable = render_file):
         super().__init__()
-        self.jobs = max(1, jobs)
+        self.jobs = self.workers = max(1, jobs)
         self.task = task
         self._pool = None
         self._ctx = _mp_context()

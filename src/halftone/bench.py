@@ -75,7 +75,8 @@ COLUMNS = [
     "scene", "width", "height", "polygons",
     "geometry_s", "kernel_s", "scan_s", "squares", "classification_tests",
     "zbuffer_s", "zb_transform_s", "zb_setup_s", "zb_raster_s",
-    "zb_resolve_s", "ratio", "agree", "mismatch", "mis_int", "peak_mib", "bound_mib",
+    "zb_resolve_s", "ratio", "threads", "kernel_1t_s", "scan_1t_s", "ratio_1t",
+    "agree", "mismatch", "mis_int", "peak_mib", "bound_mib",
 ]
 
 
@@ -110,11 +111,13 @@ def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
     if renderer is not None:
         parse_scene, render, RenderOptions = renderer
         hscene = parse_scene(scene, source=f"<bench {name}>")
-        opts = RenderOptions(width=size, height=size)
+        opts = RenderOptions(width=size, height=size)   # threads as a user gets them
+        opts_1t = RenderOptions(width=size, height=size, threads=1)
 
     best_zb = None
     best_h: Dict[str, float] = {}
-    best_ks = None
+    best_ks = best_ks_1t = None
+    best_1t: Dict[str, float] = {}
     result = None
     zb_ids = None
     for _ in range(repeat):
@@ -126,6 +129,12 @@ def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
                     best_h[k] = min(best_h.get(k, math.inf), float(ts[k]))
             ks = float(ts.get("kernel", 0.0)) + float(ts.get("scan", 0.0))
             best_ks = ks if best_ks is None else min(best_ks, ks)
+            one, _ = _timed(lambda: render(hscene, opts_1t))
+            ts1 = one.stats["time_s"]
+            for k in ("kernel", "scan"):
+                best_1t[k] = min(best_1t.get(k, math.inf), float(ts1[k]))
+            ks1 = float(ts1["kernel"]) + float(ts1["scan"])
+            best_ks_1t = ks1 if best_ks_1t is None else min(best_ks_1t, ks1)
         tm: dict = {}
         zb_ids, _ = _timed(lambda: zbuffer.rasterise(zs, tm))
         if best_zb is None or tm["total"] < best_zb["total"]:
@@ -147,6 +156,9 @@ def bench_one(name: str, size: int, repeat: int, renderer) -> dict:
         row["classification_tests"] = int(ct) if ct is not None else None
         if best_ks is not None and best_zb["total"] > 0:
             row["ratio"] = best_ks / best_zb["total"]
+            row["ratio_1t"] = best_ks_1t / best_zb["total"]
+        row.update(threads=st.get("threads"), kernel_1t_s=best_1t.get("kernel"),
+                   scan_1t_s=best_1t.get("scan"))
         ids = np.asarray(result.ids)
         if ids.shape == zb_ids.shape:
             row["agree"] = float(np.mean(ids == zb_ids))
@@ -190,7 +202,7 @@ def bench_load(repeat: int, load_scene, size: int = 1024) -> dict:
 
 def _table(rows: List[dict]) -> str:
     head = ["scene", "size", "polys", "geom ms", "kernel ms", "scan ms",
-            "squares", "class tests", "zbuf ms", "ratio", "agree",
+            "squares", "class tests", "zbuf ms", "ratio", "threads", "ratio 1t", "agree",
             "mismatch", "mis_int", "peak MiB", "bound MiB"]
     body = []
     for r in rows:
@@ -199,7 +211,8 @@ def _table(rows: List[dict]) -> str:
             _fmt_ms(r["geometry_s"]), _fmt_ms(r["kernel_s"]),
             _fmt_ms(r["scan_s"]), _fmt(r["squares"]),
             _fmt(r["classification_tests"]), _fmt_ms(r["zbuffer_s"]),
-            _fmt(r["ratio"], ".3f"), _fmt(r["agree"], ".6f"),
+            _fmt(r["ratio"], ".3f"), _fmt(r["threads"]), _fmt(r["ratio_1t"], ".3f"),
+            _fmt(r["agree"], ".6f"),
             _fmt(r["mismatch"]), _fmt(r["mis_int"]),
             _fmt(r.get("peak_mib"), ".1f"), _fmt(r.get("bound_mib"), ".1f"),
         ])
@@ -227,6 +240,13 @@ def _summary(rows: List[dict], load: Optional[dict]) -> List[dict]:
         return None
 
     out = []
+    for key, label in (("ratio", "threads as a user gets them"), ("ratio_1t", "one thread")):
+        ratios = [r[key] for r in rows if r[key] is not None]
+        if ratios:
+            faster = sum(1 for v in ratios if v < 1)
+            out.append({"metric": f"faster than the z-buffer, {label}",
+                        "value": f"{faster}/{len(ratios)}", "target": "every scene",
+                        "ok": faster == len(ratios)})
     a, b = find("few_large", 512), find("few_large", 2048)
     v = None
     if a and b and a["kernel_s"] and b["kernel_s"] is not None:
@@ -264,7 +284,8 @@ def _summary_text(summary: List[dict]) -> str:
     lines = []
     for s in summary:
         ok = {None: "", True: "PASS", False: "FAIL"}[s["ok"]]
-        lines.append(f"{s['metric']:<{w}}  {_fmt(s['value'], '.4g'):>9}  "
+        value = s["value"] if isinstance(s["value"], str) else _fmt(s["value"], ".4g")
+        lines.append(f"{s['metric']:<{w}}  {value:>9}  "
                      f"{s['target']:<16} {ok}".rstrip())
     return "\n".join(lines)
 
@@ -331,7 +352,8 @@ def run_core(args, error=None) -> int:
 
     text = "\n\n".join([
         f"halftone bench: best of {args.repeat}, ratio = (kernel+scan) / "
-        f"zbuffer, agree = fraction of pixels equal to the z-buffer ids, "
+        f"zbuffer with the renderer's automatic threads (threads), ratio 1t = "
+        f"the same with one thread, agree = fraction of pixels equal to the z-buffer ids, "
         f"mismatch = pixels that differ, mis_int = of those, not at an edge",
         _table(rows),
         _zb_table(rows),

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import dataclasses
 import sys
 
 import click
@@ -24,6 +25,19 @@ class BadInput(click.ClickException):
 
     def show(self, file=None):
         click.echo(f"halftone: error: {self.format_message()}", err=True)
+
+
+def _threads_option(value: str):
+    """--threads as RenderOptions.threads: None (automatic) or 1..64."""
+    if value == "auto":
+        return None
+    try:
+        threads = int(value)
+    except ValueError:
+        threads = 0
+    if not 1 <= threads <= 64:
+        raise BadInput(f"--threads: expected a number from 1 to 64 or 'auto', got {value!r}")
+    return threads
 
 
 def _aa_option(value: str):
@@ -92,9 +106,10 @@ def main():
 @click.option("--mosaic", "mosaic_path", type=click.Path(dir_okay=False),
               help="Also write the subdivision's squares drawn over the picture (as the paper's "
                    "Figures 1a and 1b); one scene only.")
-@click.option("--threads", type=click.IntRange(1, 64), default=1, show_default=True,
-              help="Threads for one render's subdivision (tiles, or rows for scanline); "
-                   "the picture is the same for any number.")
+@click.option("--threads", default="auto", show_default=True, metavar="N|auto",
+              help="Threads for one render's subdivision (tiles, or rows for scanline), 1-64; "
+                   "auto: one per core for a single scene of 256 polygons or more, the cores "
+                   "shared out among --jobs otherwise. The picture is the same for any number.")
 @click.option("--cull/--no-cull", default=True, show_default=True,
               help="Leave out the back faces of closed opaque surfaces the eye is outside, "
                    "which no ray reaches (the picture is the same); --no-cull hands every "
@@ -132,7 +147,7 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
         raise BadInput("no scenes to render: give scene files or --manifest")
     options = RenderOptions(width=width, height=height, mode=mode, falloff=falloff, highlight=highlight,
                             bit_depth=int(bit_depth) if bit_depth else None, method=method,
-                            threads=threads, aa=_aa_option(aa), cull=cull)
+                            threads=_threads_option(threads), aa=_aa_option(aa), cull=cull)
     single = output == "-" or (len(scene_list) == 1 and not batch.is_folder(output) and not scheduler)
     if single:
         if len(scene_list) > 1:
@@ -149,6 +164,12 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
         executor = batch.make_executor(jobs, scheduler, len(planned))
     except batch.BatchError as e:
         raise BadInput(str(e)) from None
+    if options.threads is None and (scheduler or executor.workers > 1):
+        # Scenes side by side share the cores out (a scheduler's workers: one each).
+        from halftone.render import available_cores
+
+        share = 1 if scheduler else max(1, available_cores() // executor.workers)
+        options = dataclasses.replace(options, threads=share)
     reporter = batch.Reporter(len(planned), stream=sys.stderr)
     result = batch.run_batch(planned, options, executor, keep_going=keep_going, reporter=reporter)
     reporter.finish(result)

@@ -218,14 +218,17 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
                        fragments[: out.n_fragments], result, table)
 
 
-def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = None) -> np.ndarray:
-    """Scan a display file in raster order into an int32 (height, width) map."""
+def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = None,
+         threads: int = 1) -> np.ndarray:
+    """Scan a display file in raster order into an int32 (height, width) map
+    (in bands of rows on ``threads`` threads; the same map for any number)."""
     entries = _as_c(entries, np.int32, (5,), "entries")
     if segments is None:
         segments = np.empty(0, dtype=SEGMENT_DTYPE)
     segments = np.ascontiguousarray(segments, dtype=SEGMENT_DTYPE)
     n = entries.shape[0] + segments.shape[0]
-    size = lib.ht_scan_scratch_size(n, width, height)
+    threads = max(1, min(int(threads), 64))
+    size = lib.ht_scan_scratch_size(n, width, height, threads)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or entry count out of the kernel's range")
     scratch = np.empty(size, dtype=np.uint8)
@@ -235,7 +238,7 @@ def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = No
     d.n_entries = d.entries_capacity = entries.shape[0]
     d.segments = ffi.from_buffer("ht_segment[]", segments) if len(segments) else ffi.NULL
     d.n_segments = d.segments_capacity = segments.shape[0]
-    status = lib.ht_scan(d, width, height, ffi.from_buffer(scratch), size,
+    status = lib.ht_scan(d, width, height, threads, ffi.from_buffer(scratch), size,
                          ffi.from_buffer("int32_t[]", ids))
     _check("ht_scan", status)
     return ids

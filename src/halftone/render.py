@@ -5,6 +5,7 @@ each phase hands the next a plain value and is timed for ``--stats``.
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -33,7 +34,7 @@ class RenderOptions:
     height: Optional[int] = None
     method: str = DEFAULT_METHOD          # the decision procedure: "quad", "edge" or "scanline"
     devices: kernel.Devices = kernel.Devices()   # the inherited-information devices in use
-    threads: int = 1                      # threads for the subdivision; same picture for any number
+    threads: Optional[int] = None         # threads for the subdivision (None: automatic_threads); same picture for any number
     aa: object = 0                        # anti-aliasing: 0..8 levels below pixel size, or "exact"
     mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular", "flat" (modes.py)
     falloff: Optional[str] = None         # every material's falloff: "none", "r", "r2", "sqrt"
@@ -49,6 +50,26 @@ class RenderResult:
     display_file: DisplayFile
     stats: dict = field(default_factory=dict)
     bit_depth: int = 8           # bits per PNG sample the picture is meant for (image.encode_picture)
+
+
+#: Below this many polygons the subdivision takes well under a millisecond
+#: and starting threads would cost more than they share out.
+THREADS_MIN_POLYGONS = 256
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its affinity, not the machine's count)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def automatic_threads(n_polygons: int) -> int:
+    """Threads for one subdivision: one per core, but one for small scenes."""
+    if n_polygons < THREADS_MIN_POLYGONS:
+        return 1
+    return min(64, available_cores())
 
 
 def image_size(scene: Scene, options: RenderOptions) -> tuple[int, int]:
@@ -78,16 +99,17 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     translucent = translucent_polygons(scene, screen, options.mode)
+    threads = options.threads or automatic_threads(screen.kernel.n_polygons)
     try:
         entries, segments, fragments, sub, layers = kernel.subdivide(
             screen.kernel, width, height, method=options.method, devices=options.devices,
-            threads=options.threads, aa=options.aa, translucent=translucent)
+            threads=threads, aa=options.aa, translucent=translucent)
     except ValueError as e:  # options this scene cannot take: say which scene
         raise ValueError(f"{scene.source}: {e}") from None
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    kernel_ids = kernel.scan(entries, width, height, segments)
+    kernel_ids = kernel.scan(entries, width, height, segments, threads=threads)
     times["scan"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -120,6 +142,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         "polygons_culled": {"behind_eye": screen.culled_behind, "off_image": screen.culled_outside,
                             "hidden_back_faces": screen.culled_hidden},
         "method": options.method,
+        "threads": threads,
         "squares_per_level": sub.squares_per_level,
         "polygons_per_level": sub.polygons_per_level,
         **sub.counts,
