@@ -105,6 +105,8 @@ static int32_t seen_at(const ht__coverage *c, const int32_t *cand, const uint8_t
 
 static int exact_square(ht__coverage *c, double x0, double y0, double size,
                         const int32_t *cand, const uint8_t *surrounds, int n);
+static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
+                          const int32_t *cand, const uint8_t *surrounds, int n);
 
 static void sample_square(ht__coverage *c, double x0, double y0, double size, double sample,
                           const int32_t *cand, const uint8_t *surrounds, int n, int depth)
@@ -161,9 +163,11 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
             return;
         }
     }
-    /* Exact: the slabs, once few polygons or a small square are left (so
-     * that few lines cross it); a square too full for them is split again,
-     * and at the smallest size sampled at its centre (counted). */
+    /* Exact: areas that simply add, or else the slabs, once few polygons
+     * or a small square are left (so that few lines cross it); a square too
+     * full for them is split again, and at the smallest size sampled at its
+     * centre (counted). */
+    if (exact && areas_that_add(c, x0, y0, size, sub, sub_s, m)) return;
     if (exact && (m <= 4 || size <= 0.25) && exact_square(c, x0, y0, size, sub, sub_s, m))
         return;
     if (size <= sample) {
@@ -308,19 +312,47 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
      * makes (sign(ex), as ht__winding counts); in each trapezoid the nearest
      * candidate wound around it is seen.  So a trapezoid costs depth
      * comparisons, not a point-in-polygon test of every candidate. */
-    double *ys = c->ys;
-    int32_t line_of[HT_AA_MAX_LINES];
+    double *ys = c->ys;                       /* the slab's lines' y, ascending ... */
+    int32_t line_of[HT_AA_MAX_LINES];         /* ... and which line each is         */
+    uint8_t listed[HT_AA_MAX_LINES];          /* line i is among them               */
     int winding[HT_AA_MAX_EXACT_CANDIDATES];
+    int32_t wound[HT_AA_MAX_EXACT_CANDIDATES];  /* the candidates wound round ...     */
+    int wound_at[HT_AA_MAX_EXACT_CANDIDATES];   /* ... and where each is in wound[]   */
+    double seen[HT_AA_MAX_EXACT_CANDIDATES + 1];  /* area of each (last: background)  */
+    memset(listed, 0, (size_t)n_lines);
+    memset(seen, 0, (size_t)(n + 1) * sizeof seen[0]);
+    int n_ys = 0;
     for (int e = 0; e + 1 < n_events; e++) {
         const double xa = events[e], xb = events[e + 1];
         if (!(xb > xa)) continue;
         const double xm = 0.5 * (xa + xb);
-        int n_ys = 0;
+        /* The last slab's lines that go on, in its order, then those that
+         * begin: the order changes only where lines crossed, so the
+         * insertion sort after moves few. */
+        int m = 0;
+        for (int j = 0; j < n_ys; j++) {
+            const int i = line_of[j];
+            const double y = lines[i].a * xm + lines[i].b;
+            if ((i < 2 || (lines[i].x_lo < xm && xm < lines[i].x_hi)) && y >= y0 && y <= y1) {
+                line_of[m] = i;
+                ys[m++] = y;
+            } else {
+                listed[i] = 0;
+            }
+        }
         for (int i = 0; i < n_lines; i++) {
-            if (!(lines[i].x_lo < xm && xm < lines[i].x_hi) && i >= 2) continue;
+            if (listed[i] || !(i < 2 || (lines[i].x_lo < xm && xm < lines[i].x_hi))) continue;
             const double y = lines[i].a * xm + lines[i].b;
             if (!(y >= y0 && y <= y1)) continue;
-            int at = n_ys++;  /* insertion: a slab holds few lines */
+            listed[i] = 1;
+            line_of[m] = i;
+            ys[m++] = y;
+        }
+        n_ys = m;
+        for (int j = 1; j < n_ys; j++) {
+            const double y = ys[j];
+            const int32_t i = line_of[j];
+            int at = j;
             while (at > 0 && ys[at - 1] > y) {
                 ys[at] = ys[at - 1];
                 line_of[at] = line_of[at - 1];
@@ -333,34 +365,216 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
         while (first + 1 < n_ys && !(ys[first + 1] > ys[first])) first++;
         if (first + 1 >= n_ys) continue;
         const double y_first = 0.5 * (ys[first] + ys[first + 1]);
+        int n_wound = 0;
         for (int i = 0; i < n; i++) {
             const double *bb = boxes + 4 * i;
             winding[i] = surrounds[i] ? 1
                        : (xm < bb[0] || xm > bb[2] || y_first < bb[1] || y_first > bb[3]) ? 0
                        : ht__winding(c->xy, c->offsets[cand[i]], c->offsets[cand[i] + 1], xm, y_first);
+            if (winding[i] != 0) {
+                wound_at[i] = n_wound;
+                wound[n_wound++] = i;
+            }
         }
         for (int t = first; t + 1 < n_ys; t++) {
             if (t > first) {
                 const ht__line *crossed = &lines[line_of[t]];
-                if (crossed->owner >= 0) winding[crossed->owner] += crossed->step;
+                const int o = crossed->owner;
+                if (o >= 0) {
+                    const int was = winding[o];
+                    winding[o] += crossed->step;
+                    if (was == 0) {
+                        wound_at[o] = n_wound;
+                        wound[n_wound++] = o;
+                    } else if (winding[o] == 0) {
+                        const int last = wound[--n_wound];
+                        wound[wound_at[o]] = last;
+                        wound_at[last] = wound_at[o];
+                    }
+                }
             }
             const double height = ys[t + 1] - ys[t];
             if (!(height > 0)) continue;
             const double ym = 0.5 * (ys[t] + ys[t + 1]);
-            int32_t best = -1;
+            int best = n;  /* background */
             double best_key = INFINITY;
-            for (int i = 0; i < n; i++) {
-                if (winding[i] == 0) continue;
-                const int32_t k = cand[i];
-                const double key = key_at(c, k, xm, ym);
-                if (best < 0 || key < best_key || (key == best_key && k < best)) {
-                    best = k;
+            for (int w = 0; w < n_wound; w++) {
+                const int i = wound[w];
+                const double key = key_at(c, cand[i], xm, ym);
+                if (best == n || key < best_key || (key == best_key && cand[i] < cand[best])) {
+                    best = i;
                     best_key = key;
                 }
             }
-            add(c, best, (xb - xa) * height);
+            seen[best] += (xb - xa) * height;
         }
     }
+    for (int i = 0; i < n; i++)
+        if (seen[i] > 0) add(c, cand[i], seen[i]);
+    if (seen[n] > 0) add(c, -1, seen[n]);
+    return 1;
+}
+
+/* --- Exact, where the areas simply add ------------------------------------
+ * A mesh seen from one side puts in most of its pixels a few faces that meet
+ * edge to edge and overlap nowhere.  Then each is seen in all of its part of
+ * the pixel, and its exact share is the area of its outline clipped to the
+ * pixel; what they leave is background, or the one surrounder behind them
+ * all.  Checking that is cheap next to the slabs: faces convex, every two
+ * separated by the line of an edge of one of them (tested with orientations
+ * taken from the edge's own end points, so that two faces sharing an edge
+ * are told apart exactly), and the surrounder behind each at the pixel's
+ * corners. */
+
+enum { SIMPLE_MAX_CANDIDATES = 48, SIMPLE_MAX_VERTICES = 12 };
+
+static inline double orient(double ax, double ay, double bx, double by, double px, double py)
+{
+    return (bx - ax) * (py - ay) - (by - ay) * (px - ax);
+}
+
+/* +1 or -1: the turn of a convex outline; 0 if it is not convex or has no
+ * area.  Turning one way at every vertex is not enough (a five-pointed star
+ * does): the outline must also go left and right once each, not more. */
+static int convex_turn(const double *xy, int64_t b, int64_t e)
+{
+    int turn = 0, reversals = 0, heading = 0;
+    const int64_t m = e - b;
+    for (int64_t i = 0; i < m; i++) {
+        const double *p = xy + 2 * (b + i), *q = xy + 2 * (b + (i + 1) % m), *r = xy + 2 * (b + (i + 2) % m);
+        const double o = orient(p[0], p[1], q[0], q[1], r[0], r[1]);
+        if (q[0] != p[0]) {
+            const int h = q[0] > p[0] ? 1 : -1;
+            reversals += heading != 0 && h != heading;
+            heading = h;
+        }
+        if (o == 0) continue;
+        const int t = o > 0 ? 1 : -1;
+        if (turn != 0 && t != turn) return 0;
+        turn = t;
+    }
+    /* the heading at the start, against the last one: the closing reversal */
+    for (int64_t i = 0; i < m; i++) {
+        const double *p = xy + 2 * (b + i), *q = xy + 2 * (b + (i + 1) % m);
+        if (q[0] != p[0]) {
+            reversals += (q[0] > p[0] ? 1 : -1) != heading;
+            break;
+        }
+    }
+    return reversals <= 2 ? turn : 0;
+}
+
+/* Whether some edge line of A (turning `turn`) has all of B on its outer side. */
+static int edge_separates(const double *xy, int64_t ab, int64_t ae, int turn, int64_t bb, int64_t be)
+{
+    const int64_t m = ae - ab;
+    for (int64_t i = 0; i < m; i++) {
+        const double *p = xy + 2 * (ab + i), *q = xy + 2 * (ab + (i + 1) % m);
+        int outside = 1;
+        for (int64_t j = bb; j < be && outside; j++)
+            outside = turn * orient(p[0], p[1], q[0], q[1], xy[2 * j], xy[2 * j + 1]) <= 0;
+        if (outside) return 1;
+    }
+    return 0;
+}
+
+/* Area of the outline xy[b .. e) clipped to the square [x0, x0+size] x [y0, y0+size]. */
+static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, double y0, double size)
+{
+    double buf[2][2 * (SIMPLE_MAX_VERTICES + 4)];
+    int m = (int)(e - b);
+    memcpy(buf[0], xy + 2 * b, (size_t)m * 2 * sizeof(double));
+    int from = 0;
+    for (int side = 0; side < 4 && m > 0; side++) {
+        const int axis = side & 1;                      /* 0: x, 1: y */
+        const double bound = (side < 2 ? 0.0 : size) + (axis ? y0 : x0);
+        const double sign = side < 2 ? 1.0 : -1.0;      /* keep v >= bound, then v <= bound */
+        const double *in = buf[from];
+        double *out = buf[1 - from];
+        int k = 0;
+        for (int i = 0; i < m; i++) {
+            const double *p = in + 2 * i, *q = in + 2 * ((i + 1) % m);
+            const double dp = sign * (p[axis] - bound), dq = sign * (q[axis] - bound);
+            if (dp >= 0) {
+                out[2 * k] = p[0];
+                out[2 * k + 1] = p[1];
+                k++;
+            }
+            if ((dp >= 0) != (dq >= 0)) {
+                const double t = dp / (dp - dq);
+                out[2 * k] = p[0] + t * (q[0] - p[0]);
+                out[2 * k + 1] = p[1] + t * (q[1] - p[1]);
+                out[2 * k + axis] = bound;
+                k++;
+            }
+        }
+        m = k;
+        from = 1 - from;
+    }
+    double twice = 0;
+    const double *v = buf[from];
+    for (int i = 0; i < m; i++) {
+        const int j = (i + 1) % m;
+        twice += (v[2 * i] - x0) * (v[2 * j + 1] - y0) - (v[2 * j] - x0) * (v[2 * i + 1] - y0);
+    }
+    return 0.5 * fabs(twice);
+}
+
+/* Add the exact areas to c->acc_* if the square is of that kind; else 0. */
+static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
+                          const int32_t *cand, const uint8_t *surrounds, int n)
+{
+    if (n > SIMPLE_MAX_CANDIDATES) return 0;
+    int turn[SIMPLE_MAX_CANDIDATES];
+    double boxes[4 * SIMPLE_MAX_CANDIDATES];
+    int32_t behind = -1;
+    for (int i = 0; i < n; i++) {
+        const int32_t k = cand[i];
+        const int64_t b = c->offsets[k], e = c->offsets[k + 1];
+        if (surrounds[i]) {
+            if (behind >= 0) return 0;
+            behind = k;
+            continue;
+        }
+        if (e - b > SIMPLE_MAX_VERTICES) return 0;
+        turn[i] = convex_turn(c->xy, b, e);
+        if (turn[i] == 0) return 0;
+        ht__bbox(c->xy, b, e, boxes + 4 * i);
+    }
+    for (int i = 0; i < n; i++) {
+        if (surrounds[i]) continue;
+        const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
+        const double *bi = boxes + 4 * i;
+        for (int j = i + 1; j < n; j++) {
+            if (surrounds[j]) continue;
+            const double *bj = boxes + 4 * j;
+            if (bi[2] <= bj[0] || bj[2] <= bi[0] || bi[3] <= bj[1] || bj[3] <= bi[1]) continue;
+            const int64_t jb = c->offsets[cand[j]], je = c->offsets[cand[j] + 1];
+            if (!edge_separates(c->xy, ib, ie, turn[i], jb, je)
+                && !edge_separates(c->xy, jb, je, turn[j], ib, ie))
+                return 0;  /* these two overlap */
+        }
+    }
+    if (behind >= 0) {  /* in front of the surrounder at the corners: everywhere */
+        for (int i = 0; i < n; i++) {
+            if (surrounds[i]) continue;
+            const int32_t k = cand[i];
+            for (int corner = 0; corner < 4; corner++) {
+                const double x = x0 + size * (corner & 1), y = y0 + size * (corner >> 1);
+                const double d = key_at(c, behind, x, y) - key_at(c, k, x, y);
+                if (d < 0 || (d == 0 && behind < k)) return 0;
+            }
+        }
+    }
+    double covered = 0;
+    for (int i = 0; i < n; i++) {
+        if (surrounds[i]) continue;
+        const int32_t k = cand[i];
+        const double area = clipped_area(c->xy, c->offsets[k], c->offsets[k + 1], x0, y0, size);
+        if (area > 0) add(c, k, area);
+        covered += area;
+    }
+    if (covered < size * size) add(c, behind, size * size - covered);
     return 1;
 }
 
@@ -397,6 +611,21 @@ int ht__push_fragment(ht_display_file *out, int32_t x, int32_t y, int32_t polygo
 int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n,
                         ht_display_file *out, ht_stats *stats)
 {
+    /* By polygon number: the subdivision's lists come in an order that
+     * depends on the path to the pixel (threads take other paths), and the
+     * sums below must not. */
+    for (int i = 1; i < n; i++) {
+        const int32_t k = c->cand[i];
+        const uint8_t surrounds = c->cand_surrounds[i];
+        int at = i;
+        while (at > 0 && c->cand[at - 1] > k) {
+            c->cand[at] = c->cand[at - 1];
+            c->cand_surrounds[at] = c->cand_surrounds[at - 1];
+            at--;
+        }
+        c->cand[at] = k;
+        c->cand_surrounds[at] = surrounds;
+    }
     c->tests = 0;
     const int exact = ht__pixel_coverage(c, px, py, c->cand, c->cand_surrounds, n);
     stats->aa_pixels++;

@@ -179,3 +179,33 @@ def test_threads_change_nothing_with_anti_aliasing(method, aa):
         assert one.display_file.fragments.tobytes() == many.display_file.fragments.tobytes()
         for name in ("aa_pixels", "aa_tests", "aa_exact_fallbacks"):
             assert one.stats[name] == many.stats[name]
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_faces_meeting_edge_to_edge_share_a_pixel_exactly(method):
+    # A mesh's neighbours: the exact areas are their clipped outlines' areas.
+    lower = {"vertices": [[-10, -10, 0], [10, -10, 0], [10, 10, 0]], "color": 1.0}
+    upper = {"vertices": [[-10, -10, 0], [10, 10, 0], [-10, 10, 0]], "color": 0.5}
+    image = render(parse_scene(flat([lower, upper])), RenderOptions(aa="exact", method=method)).image
+    assert abs(image[3, 4] - 0.75) < 1e-12   # x in [0, 1], y in [0, 1]: halved by y = x
+    assert image[3, 2] == 0.5                # x in [-2, -1], y in [0, 1]: above it
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_five_pointed_star_is_not_taken_for_convex(method):
+    # It turns the same way at every vertex, like a convex outline, but
+    # overlaps itself: its pixels are not simple sums of clipped areas.
+    from reference import winding_numbers
+
+    k = np.arange(5)
+    angles = np.pi / 2 + 4 * np.pi * k / 5
+    outline = np.stack([0.3 + 2.6 * np.cos(angles), 0.2 + 2.6 * np.sin(angles)], axis=1)
+    star = {"vertices": [[float(x), float(y), 0.0] for x, y in outline], "color": 1.0}
+    image = render(parse_scene(flat([star])), RenderOptions(aa="exact", method=method)).image
+    samples = 256
+    offsets = (np.arange(samples) + 0.5) / samples
+    for row, col in [(3, 3), (3, 5), (4, 3), (4, 4), (4, 5)]:  # where the points cross
+        x0, y0 = col - 4, 3 - row  # the pixel's corner in the scene's units
+        px, py = np.meshgrid(x0 + offsets, y0 + offsets)
+        want = float(np.mean(winding_numbers(outline, px.ravel(), py.ravel()) != 0))
+        assert abs(image[row, col] - want) < 2e-3, (row, col, image[row, col], want)
