@@ -96,6 +96,32 @@ class View:
         return out
 
 
+def _uniform_count(offsets: np.ndarray) -> int:
+    """The number of vertices every polygon has, or 0 if they differ."""
+    n = len(offsets) - 1
+    if n < 1:
+        return 0
+    k = int(offsets[1] - offsets[0])
+    return k if k > 0 and int(offsets[-1]) == n * k and np.all(np.diff(offsets) == k) else 0
+
+
+def _per_polygon(ufunc, values: np.ndarray, offsets: np.ndarray, uniform: int) -> np.ndarray:
+    """``ufunc`` over each polygon's run of ``values`` (offsets as the kernel's).
+
+    When every polygon has the same number of vertices, ``uniform`` (a triangle or quad
+    mesh: ``_uniform_count``) the runs are the columns of a reshaped array,
+    combined a column at a time, ((a + b) + c) + ...: several times faster
+    than reduceat (whose order of summing is its own; this one is written
+    out, and elementwise, so the same on every machine)."""
+    if 0 < uniform <= 8:
+        rows = values.reshape((len(offsets) - 1, uniform) + values.shape[1:])
+        out = ufunc(rows[:, 0], rows[:, 1]) if uniform > 1 else rows[:, 0].copy()
+        for j in range(2, uniform):
+            ufunc(out, rows[:, j], out=out)
+        return out
+    return ufunc.reduceat(values, offsets[:-1], axis=0)
+
+
 def _rotate(d: np.ndarray, basis: np.ndarray) -> np.ndarray:
     """Rows of d in the frame's axes, written out rather than a matrix product:
     BLAS would pick its own summation order and threads, and the same scene
@@ -159,37 +185,44 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
     """World polygons (vertices, offsets) to screen polygons with depth planes.
 
     ``hidden`` (bool (n,)) marks polygons known to be hidden from the eye
-    (closed_surfaces.hidden_back_faces), which are left out."""
-    n = len(offsets) - 1
+    (closed_surfaces.hidden_back_faces), which are left out before any work."""
     counts = np.diff(offsets)
+    culled_hidden = 0
+    shown = None  # scene index of each polygon kept, when some were hidden
+    if hidden is not None and hidden.any():
+        culled_hidden = int(np.count_nonzero(hidden))
+        shown = np.flatnonzero(~hidden)
+        vertices = np.asarray(vertices)[np.repeat(~hidden, counts)]
+        counts = counts[shown]
+        offsets = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=offsets[1:])
+    n = len(offsets) - 1
+    uniform = _uniform_count(offsets)
     pts = view.to_view(vertices)
     near = view.near
 
     # Clip against the near plane: most polygons are wholly in front or behind.
     if n:
         zv = pts[:, 2]
-        z_min = np.minimum.reduceat(zv, offsets[:-1])
-        z_max = np.maximum.reduceat(zv, offsets[:-1])
+        z_min = _per_polygon(np.minimum, zv, offsets, uniform)
+        z_max = _per_polygon(np.maximum, zv, offsets, uniform)
     else:
         z_min = z_max = np.zeros(0)
     behind = z_max <= near  # seen only where zv > near: a polygon on the near plane is not
     crossing = ~behind & (z_min < near)
     new_counts = np.where(behind, 0, counts)
-    culled_hidden = 0
-    if hidden is not None:
-        hidden = hidden & ~behind & ~crossing
-        culled_hidden = int(np.count_nonzero(hidden))
-        new_counts[hidden] = 0
     clipped = {}
     for k in np.flatnonzero(crossing):
         poly = _clip_near(pts[offsets[k]:offsets[k + 1]], near)
         clipped[k] = poly
         new_counts[k] = len(poly) if len(poly) >= 3 else 0
-    culled_behind = int(np.count_nonzero(new_counts == 0)) - culled_hidden
+    culled_behind = int(np.count_nonzero(new_counts == 0))
     pts, offsets, keep = _rebuild(pts, offsets, counts, new_counts, clipped)
-    source_index = np.flatnonzero(keep)
+    if clipped:  # the cut polygons' counts changed
+        uniform = _uniform_count(offsets)
+    source_index = np.flatnonzero(keep) if shown is None else shown[keep]
 
-    normals, h, degenerate, near_point = _planes(pts, offsets)
+    normals, h, degenerate, near_point = _planes(pts, offsets, uniform)
     if view.perspective:
         # The eye in the polygon's plane: its distance to the plane against its
         # distance to the polygon's nearest part (not its centroid: a polygon
@@ -203,10 +236,10 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
     xy = view.project(pts)
     # Wholly off the image: never seen, so never given to the kernel.
     if len(source_index):
-        x_min = np.minimum.reduceat(xy[:, 0], offsets[:-1])
-        x_max = np.maximum.reduceat(xy[:, 0], offsets[:-1])
-        y_min = np.minimum.reduceat(xy[:, 1], offsets[:-1])
-        y_max = np.maximum.reduceat(xy[:, 1], offsets[:-1])
+        x_min = _per_polygon(np.minimum, xy[:, 0], offsets, uniform)
+        x_max = _per_polygon(np.maximum, xy[:, 0], offsets, uniform)
+        y_min = _per_polygon(np.minimum, xy[:, 1], offsets, uniform)
+        y_max = _per_polygon(np.maximum, xy[:, 1], offsets, uniform)
         outside = (x_max < 0) | (x_min > view.width) | (y_max < 0) | (y_min > view.height)
     else:
         outside = np.zeros(0, dtype=bool)
@@ -348,6 +381,10 @@ def _rebuild(pts, offsets, counts, new_counts, clipped):
     keep = new_counts > 0
     if not clipped and keep.all():
         return pts, offsets, keep
+    if not clipped:  # polygons only left out: their vertices go, the rest stay in order
+        kept_offsets = np.zeros(int(np.count_nonzero(keep)) + 1, dtype=np.int64)
+        np.cumsum(counts[keep], out=kept_offsets[1:])
+        return pts[np.repeat(keep, counts)], kept_offsets, keep
     new_offsets = np.zeros(len(new_counts) + 1, dtype=np.int64)
     np.cumsum(new_counts, out=new_offsets[1:])
     out = np.empty((new_offsets[-1], 3))
@@ -364,8 +401,9 @@ def _rebuild(pts, offsets, counts, new_counts, clipped):
     return out, kept_offsets, keep
 
 
-def _planes(pts, offsets):
-    """Unit normals (Newell's method), plane offsets h (n . X = h) and a degenerate flag."""
+def _planes(pts, offsets, uniform):
+    """Unit normals (Newell's method), plane offsets h (n . X = h) and a degenerate
+    flag; ``uniform``: the vertices every polygon has (_uniform_count), or 0."""
     n = len(offsets) - 1
     if n == 0:
         return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=bool), np.zeros((0, 3))
@@ -376,12 +414,12 @@ def _planes(pts, offsets):
     x2, y2, z2 = x[nxt], y[nxt], z[nxt]
     dx, dy, dz = x - x2, y - y2, z - z2
     normal = np.empty((n, 3))
-    normal[:, 0] = np.add.reduceat(dy * (z + z2), starts)
-    normal[:, 1] = np.add.reduceat(dz * (x + x2), starts)
-    normal[:, 2] = np.add.reduceat(dx * (y + y2), starts)
+    normal[:, 0] = _per_polygon(np.add, dy * (z + z2), offsets, uniform)
+    normal[:, 1] = _per_polygon(np.add, dz * (x + x2), offsets, uniform)
+    normal[:, 2] = _per_polygon(np.add, dx * (y + y2), offsets, uniform)
     # Twice the area against the sum of squared edge lengths: scale-free, and
     # zero for collinear or repeated points.
-    edges2 = np.add.reduceat(dx * dx + dy * dy + dz * dz, starts)
+    edges2 = _per_polygon(np.add, dx * dx + dy * dy + dz * dz, offsets, uniform)
     length = np.sqrt(_dot_rows(normal, normal))
     # Newell's normal cancels for outlines that cross themselves (a bow tie),
     # and where it nearly cancels what is left is mostly rounding (a figure
@@ -400,16 +438,16 @@ def _planes(pts, offsets):
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = normal / length[:, None]
     unit[degenerate] = (0.0, 0.0, 1.0)
-    centroid = np.add.reduceat(pts, starts, axis=0) / np.diff(offsets)[:, None]
+    centroid = _per_polygon(np.add, pts, offsets, uniform) / np.diff(offsets)[:, None]
     # The plane's offset from the vertex nearest the eye: its rounding grows
     # with the point's distance, and a polygon reaching from the eye to far
     # away (a floor) has its centroid far off, where h would lose the digits
     # that matter near the eye.
     counts = np.diff(offsets)
     d2 = _dot_rows(pts, pts)
-    d2_min = np.minimum.reduceat(d2, starts)
+    d2_min = _per_polygon(np.minimum, d2, offsets, uniform)
     at = np.where(d2 == np.repeat(d2_min, counts), np.arange(len(pts)), len(pts))
-    nearest = pts[np.minimum.reduceat(at, starts)]
+    nearest = pts[_per_polygon(np.minimum, at, offsets, uniform)]
     h = _dot_rows(unit, nearest)
     # For the edge-on test: the nearer of the centroid and that vertex.
     near_point = np.where((_dot_rows(centroid, centroid) < d2_min)[:, None], centroid, nearest)
