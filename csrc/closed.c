@@ -7,8 +7,8 @@
  * gives the conditions and what is assumed).  This runs before the
  * subdivision, in world space, in time linear in the polygons: vertices are
  * joined by exact equality of their coordinates in a hash table, edges are
- * matched in another, and faces joined at an edge are united into surfaces
- * with union-find. */
+ * matched in lists by their lower point, and faces joined at an edge are
+ * united into surfaces with union-find. */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -21,13 +21,6 @@
  * not to be trusted. */
 static const double FACING_MARGIN = 1e-9;
 static const double VOLUME_MARGIN = 1e-9;
-
-typedef struct edge_slot {
-    int32_t lo, hi;       /* welded end points, lo < hi; lo == -1: empty slot */
-    int32_t count;        /* polygons along the edge so far                  */
-    int32_t forward;      /* of them, those running lo -> hi                 */
-    int32_t face;         /* the first of them                               */
-} edge_slot;
 
 typedef struct surface {
     double lo[3], hi[3];  /* bounding box                                    */
@@ -43,8 +36,8 @@ static size_t pow2_at_least(size_t n)
     return p;
 }
 
-/* Both hash tables hold at most one key per vertex (a distinct point, a
- * distinct edge): linear probing at a load of at most 3/4. */
+/* The vertex table holds at most one key per vertex: linear probing at a
+ * load of at most 3/4. */
 static size_t table_slots(size_t n_vertices)
 {
     return pow2_at_least(n_vertices + n_vertices / 3 + 1);
@@ -55,12 +48,12 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
     if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX)
         return 0;
     const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
-    const size_t slots = table_slots(nv);
-    return nv * sizeof(int32_t)              /* welded index of each vertex */
-         + slots * sizeof(int32_t)           /* vertex hash table           */
-         + slots * sizeof(edge_slot)         /* edge hash table             */
-         + n * (2 * sizeof(int32_t) + 1)     /* parent, root, bad face      */
-         + n * sizeof(surface) + 64;
+    return n * sizeof(surface)                          /* per surface, by root face  */
+         + nv * sizeof(int32_t)                         /* welded point of each vertex */
+         + table_slots(nv) * sizeof(int32_t)            /* vertex hash table           */
+         + (nv + 1) * sizeof(int32_t)                   /* edges' starts by low end    */
+         + nv * (2 * sizeof(int32_t) + 1)               /* edges: high end, face, way  */
+         + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, root, bad face      */
 }
 
 static uint64_t mix(uint64_t x)  /* splitmix64's finaliser */
@@ -80,9 +73,12 @@ static uint64_t bits_of(double v)
     return u;
 }
 
-/* point[i]: the first vertex with vertex i's coordinates. */
-static void weld(const double *xyz, int64_t nv, int32_t *table, size_t slots, int32_t *point)
+/* point[i]: the number of vertex i's point (its coordinates), numbered in
+ * the order first met, so that a mesh's neighbours get near numbers;
+ * returns how many points. */
+static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots, int32_t *point)
 {
+    int32_t n_points = 0;
     for (size_t s = 0; s < slots; s++) table[s] = -1;
     for (int64_t i = 0; i < nv; i++) {
         const double *p = xyz + 3 * i;
@@ -92,17 +88,18 @@ static void weld(const double *xyz, int64_t nv, int32_t *table, size_t slots, in
             const int32_t j = table[s];
             if (j < 0) {
                 table[s] = (int32_t)i;
-                point[i] = (int32_t)i;
+                point[i] = n_points++;
                 break;
             }
             const double *q = xyz + 3 * j;
             if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
-                point[i] = j;
+                point[i] = point[j];
                 break;
             }
             s = (s + 1) & (slots - 1);
         }
     }
+    return n_points;
 }
 
 static int32_t find(int32_t *parent, int32_t f)
@@ -121,43 +118,58 @@ static void unite(int32_t *parent, int32_t a, int32_t b)
     if (a != b) parent[a > b ? a : b] = a < b ? a : b;
 }
 
-/* Match every edge with the others along it; unite the faces it joins and
- * mark bad those beside an edge that is not met exactly twice, once each way. */
-static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point,
-                        edge_slot *edges, size_t slots, int32_t *parent, uint8_t *bad)
+/* The edges, grouped by their lower point (a counting sort: a mesh's
+ * edges at one point are few), each with its higher point, its face and
+ * its way; then every edge is matched with the others between the same two
+ * points.  Faces along an edge are united; those beside an edge that is not
+ * met exactly twice, once each way, are marked bad (and through the union,
+ * so is their whole surface, which is all that matters). */
+typedef struct edge_lists {
+    int32_t *start;     /* [n_points + 1] */
+    int32_t *high;      /* [nv] */
+    int32_t *face;      /* [nv] */
+    uint8_t *forward;   /* [nv] runs low -> high */
+} edge_lists;
+
+static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point, int32_t n_points,
+                        const edge_lists *g, int32_t *parent, uint8_t *bad)
 {
-    for (size_t s = 0; s < slots; s++) edges[s].lo = -1;
+    memset(g->start, 0, ((size_t)n_points + 1) * sizeof(int32_t));
     for (int64_t f = 0; f < n; f++) {
         const int64_t b = offsets[f], e = offsets[f + 1];
         for (int64_t i = b; i < e; i++) {
             const int32_t u = point[i], v = point[i + 1 < e ? i + 1 : b];
-            if (u == v) {
-                bad[f] = 1;  /* a repeated vertex */
-                continue;
-            }
-            const int32_t lo = u < v ? u : v, hi = u < v ? v : u;
-            size_t s = (size_t)mix((uint64_t)lo * 0x9E3779B97F4A7C15ull ^ (uint64_t)hi) & (slots - 1);
-            while (edges[s].lo >= 0 && (edges[s].lo != lo || edges[s].hi != hi))
-                s = (s + 1) & (slots - 1);
-            edge_slot *g = &edges[s];
-            if (g->lo < 0) {
-                g->lo = lo;
-                g->hi = hi;
-                g->count = 0;
-                g->forward = 0;
-                g->face = (int32_t)f;
-            } else {
-                unite(parent, g->face, (int32_t)f);
-            }
-            g->count++;
-            g->forward += u < v;
+            if (u == v) bad[f] = 1;  /* a repeated vertex */
+            else g->start[(u < v ? u : v) + 1]++;
         }
     }
-    /* Bad edges: their first face is bad, and so (through the union) is the
-     * whole surface, which is all that matters. */
-    for (size_t s = 0; s < slots; s++) {
-        const edge_slot *g = &edges[s];
-        if (g->lo >= 0 && (g->count != 2 || g->forward != 1)) bad[g->face] = 1;
+    for (int32_t p = 0; p < n_points; p++) g->start[p + 1] += g->start[p];
+    for (int64_t f = 0; f < n; f++) {  /* fill, moving each start on; undone below */
+        const int64_t b = offsets[f], e = offsets[f + 1];
+        for (int64_t i = b; i < e; i++) {
+            const int32_t u = point[i], v = point[i + 1 < e ? i + 1 : b];
+            if (u == v) continue;
+            const int32_t at = g->start[u < v ? u : v]++;
+            g->high[at] = u < v ? v : u;
+            g->face[at] = (int32_t)f;
+            g->forward[at] = u < v;
+        }
+    }
+    for (int32_t p = n_points; p > 0; p--) g->start[p] = g->start[p - 1];
+    g->start[0] = 0;
+    for (int32_t p = 0; p < n_points; p++) {
+        const int32_t lo = g->start[p], hi = g->start[p + 1];
+        for (int32_t a = lo; a < hi; a++) {
+            int32_t count = 0, forward = 0, other = -1;
+            for (int32_t c = lo; c < hi; c++) {
+                if (g->high[c] != g->high[a]) continue;
+                count++;
+                forward += g->forward[c];
+                if (c != a) other = c;
+            }
+            if (count != 2 || forward != 1) bad[g->face[a]] = 1;
+            else if (other > a) unite(parent, g->face[a], g->face[other]);
+        }
     }
 }
 
@@ -224,20 +236,27 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     at += (size_t)nv * sizeof(int32_t);
     int32_t *table = (int32_t *)at;
     at += slots * sizeof(int32_t);
-    edge_slot *edges = (edge_slot *)at;
-    at += slots * sizeof(edge_slot);
+    edge_lists edges;
+    edges.start = (int32_t *)at;
+    at += ((size_t)nv + 1) * sizeof(int32_t);
+    edges.high = (int32_t *)at;
+    at += (size_t)nv * sizeof(int32_t);
+    edges.face = (int32_t *)at;
+    at += (size_t)nv * sizeof(int32_t);
     int32_t *parent = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
     int32_t *root = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
+    edges.forward = (uint8_t *)at;
+    at += (size_t)nv;
     uint8_t *bad = (uint8_t *)at;
 
     const double *xyz = in->xyz;
     const int64_t *offsets = in->offsets;
-    weld(xyz, nv, table, slots, point);
+    const int32_t n_points = weld(xyz, nv, table, slots, point);
     for (int64_t f = 0; f < n; f++) parent[f] = (int32_t)f;
     memset(bad, 0, (size_t)n);
-    match_edges(offsets, n, point, edges, slots, parent, bad);
+    match_edges(offsets, n, point, n_points, &edges, parent, bad);
 
     /* Each surface (by its root face): closed, opaque, in front of the near
      * plane, and its box.  In front of the near plane puts the eye outside
