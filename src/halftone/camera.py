@@ -143,12 +143,18 @@ def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors, written out (np.cross costs more
+    than the whole rest of make_view)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def make_view(camera: Camera, width: int, height: int) -> View:
     f = camera.target - camera.eye
     f = f / np.sqrt(_dot_rows(f, f))
-    r = np.cross(f, camera.up)
+    r = _cross3(f, camera.up)
     r = r / np.sqrt(_dot_rows(r, r))
-    u = np.cross(r, f)
+    u = _cross3(r, f)
     a = width / height
     if camera.projection == "perspective":
         # math.tan, not np.tan: numpy may use a SIMD tan whose last bit depends on the CPU.

@@ -188,7 +188,7 @@ def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarr
 def _flat(scene, screen, kernel_ids, channels, info) -> np.ndarray:
     """`flat` mode: every polygon exactly its colour, no lighting (the error benchmark's)."""
     info.update({"lighting": False})
-    return _flat_table(scene, screen, channels)[kernel_ids.ravel()]
+    return np.take(_flat_table(scene, screen, channels), kernel_ids.ravel(), axis=0)
 
 
 def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polygons: np.ndarray,
