@@ -11,23 +11,28 @@
  * united into surfaces with union-find. */
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "halftone.h"
 
 /* A face whose plane passes the eye within this fraction of its distance is
- * kept: too near edge-on to call its side.  A surface enclosing less than
- * this fraction of its box is flat (faces back to back): its orientation is
- * not to be trusted. */
+ * kept: too near edge-on to call its side. */
 static const double FACING_MARGIN = 1e-9;
-static const double VOLUME_MARGIN = 1e-9;
 
 typedef struct surface {
     double lo[3], hi[3];  /* bounding box                                    */
     double volume;        /* six times the enclosed volume, signed           */
+    double area;          /* twice the surface's area                        */
     int32_t ok;           /* still a candidate                                */
     int32_t pad;
 } surface;
+
+typedef struct edge_record {
+    int32_t high;       /* the higher point */
+    int32_t face;
+    int32_t forward;    /* runs low -> high */
+} edge_record;
 
 static size_t pow2_at_least(size_t n)
 {
@@ -52,7 +57,7 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
          + nv * sizeof(int32_t)                         /* welded point of each vertex */
          + table_slots(nv) * sizeof(int32_t)            /* vertex hash table           */
          + (nv + 1) * sizeof(int32_t)                   /* edges' starts by low end    */
-         + nv * (2 * sizeof(int32_t) + 1)               /* edges: high end, face, way  */
+         + nv * sizeof(edge_record)                     /* edges by their lower point  */
          + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, root, bad face      */
 }
 
@@ -126,10 +131,14 @@ static void unite(int32_t *parent, int32_t a, int32_t b)
  * so is their whole surface, which is all that matters). */
 typedef struct edge_lists {
     int32_t *start;     /* [n_points + 1] */
-    int32_t *high;      /* [nv] */
-    int32_t *face;      /* [nv] */
-    uint8_t *forward;   /* [nv] runs low -> high */
+    edge_record *edges; /* [nv] */
 } edge_lists;
+
+static int by_high(const void *a, const void *b)
+{
+    const edge_record *p = a, *q = b;
+    return (p->high > q->high) - (p->high < q->high);
+}
 
 static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point, int32_t n_points,
                         const edge_lists *g, int32_t *parent, uint8_t *bad)
@@ -149,26 +158,38 @@ static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point,
         for (int64_t i = b; i < e; i++) {
             const int32_t u = point[i], v = point[i + 1 < e ? i + 1 : b];
             if (u == v) continue;
-            const int32_t at = g->start[u < v ? u : v]++;
-            g->high[at] = u < v ? v : u;
-            g->face[at] = (int32_t)f;
-            g->forward[at] = u < v;
+            edge_record *r = &g->edges[g->start[u < v ? u : v]++];
+            r->high = u < v ? v : u;
+            r->face = (int32_t)f;
+            r->forward = u < v;
         }
     }
     for (int32_t p = n_points; p > 0; p--) g->start[p] = g->start[p - 1];
     g->start[0] = 0;
+    /* A point's edges by their other end (a cone's apex has thousands),
+     * then each run of one edge: met twice, once each way? */
     for (int32_t p = 0; p < n_points; p++) {
-        const int32_t lo = g->start[p], hi = g->start[p + 1];
-        for (int32_t a = lo; a < hi; a++) {
-            int32_t count = 0, forward = 0, other = -1;
-            for (int32_t c = lo; c < hi; c++) {
-                if (g->high[c] != g->high[a]) continue;
-                count++;
-                forward += g->forward[c];
-                if (c != a) other = c;
+        edge_record *list = g->edges + g->start[p];
+        const int32_t count = g->start[p + 1] - g->start[p];
+        if (count > 16) {
+            qsort(list, (size_t)count, sizeof *list, by_high);
+        } else {
+            for (int32_t i = 1; i < count; i++) {
+                const edge_record r = list[i];
+                int32_t j = i;
+                for (; j > 0 && list[j - 1].high > r.high; j--) list[j] = list[j - 1];
+                list[j] = r;
             }
-            if (count != 2 || forward != 1) bad[g->face[a]] = 1;
-            else if (other > a) unite(parent, g->face[a], g->face[other]);
+        }
+        for (int32_t a = 0; a < count;) {
+            int32_t b = a, forward = 0;
+            while (b < count && list[b].high == list[a].high) forward += list[b++].forward;
+            if (b - a == 2 && forward == 1) {
+                unite(parent, list[a].face, list[a + 1].face);
+            } else {
+                for (int32_t c = a; c < b; c++) bad[list[c].face] = 1;
+            }
+            a = b;
         }
     }
 }
@@ -239,16 +260,12 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     edge_lists edges;
     edges.start = (int32_t *)at;
     at += ((size_t)nv + 1) * sizeof(int32_t);
-    edges.high = (int32_t *)at;
-    at += (size_t)nv * sizeof(int32_t);
-    edges.face = (int32_t *)at;
-    at += (size_t)nv * sizeof(int32_t);
+    edges.edges = (edge_record *)at;
+    at += (size_t)nv * sizeof(edge_record);
     int32_t *parent = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
     int32_t *root = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
-    edges.forward = (uint8_t *)at;
-    at += (size_t)nv;
     uint8_t *bad = (uint8_t *)at;
 
     const double *xyz = in->xyz;
@@ -265,7 +282,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     for (int64_t f = 0; f < n; f++) {
         surface *s = &surfaces[f];
         s->ok = 1;
-        s->volume = 0;
+        s->volume = s->area = 0;
         for (int d = 0; d < 3; d++) {
             s->lo[d] = INFINITY;
             s->hi[d] = -INFINITY;
@@ -287,7 +304,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         }
     }
 
-    /* Volumes: their signs say which way the faces point. */
+    /* Volumes (their signs say which way the faces point) and areas */
     double normal[3];
     for (int64_t f = 0; f < n; f++) {
         surface *s = &surfaces[root[f]];
@@ -295,13 +312,19 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         const double centre[3] = {0.5 * (s->lo[0] + s->hi[0]), 0.5 * (s->lo[1] + s->hi[1]),
                                   0.5 * (s->lo[2] + s->hi[2])};
         fan(xyz, offsets[f], offsets[f + 1], centre, normal, &s->volume);
+        s->area += sqrt(dot3(normal, normal));
     }
+    /* Too thin to trust: its mean thickness (volume over area) under
+     * in->thickness of its size.  Faces back to back are a tie, not one in
+     * front of the other, and faces that leave their planes by as much as
+     * the scene allows can enclose a sliver of volume between them. */
     for (int64_t f = 0; f < n; f++) {
         if (root[f] != f) continue;
         surface *s = &surfaces[f];
-        double box = 1;
-        for (int d = 0; d < 3; d++) box *= s->hi[d] - s->lo[d];
-        if (!(fabs(s->volume) > 6 * VOLUME_MARGIN * box)) s->ok = 0;  /* flat */
+        double diagonal2 = 0;
+        for (int d = 0; d < 3; d++) diagonal2 += (s->hi[d] - s->lo[d]) * (s->hi[d] - s->lo[d]);
+        /* V / A > t d, with s->volume = 6 V and s->area = 2 A */
+        if (!(fabs(s->volume) > 3 * s->area * in->thickness * sqrt(diagonal2))) s->ok = 0;
     }
 
     /* Back faces: the normal, turned by the surface's orientation to point

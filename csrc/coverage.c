@@ -433,35 +433,44 @@ static inline double orient(double ax, double ay, double bx, double by, double p
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax);
 }
 
+/* The heading changes of one coordinate round the outline: a convex
+ * outline goes each way once in x and once in y, so changes direction
+ * twice in each (or not at all, along an axis it does not move in). */
+static int reversals(const double *xy, int64_t b, int64_t e, int axis)
+{
+    const int64_t m = e - b;
+    int count = 0, first = 0, heading = 0;
+    for (int64_t i = 0; i < m; i++) {
+        const double d = xy[2 * (b + (i + 1) % m) + axis] - xy[2 * (b + i) + axis];
+        if (d == 0) continue;
+        const int h = d > 0 ? 1 : -1;
+        if (heading == 0) first = h;
+        else count += h != heading;
+        heading = h;
+    }
+    return count + (heading != 0 && first != heading);
+}
+
 /* +1 or -1: the turn of a convex outline; 0 if it is not convex or has no
- * area.  Turning one way at every vertex is not enough (a five-pointed star
- * does): the outline must also go left and right once each, not more. */
+ * area.  Turning one way at every vertex is not enough: a five-pointed star
+ * does, and so does a spike running back along its own line (a turn of
+ * zero).  The outline must also have no edge of zero length (whose line
+ * would "separate" anything) and go each way once in x and in y. */
 static int convex_turn(const double *xy, int64_t b, int64_t e)
 {
-    int turn = 0, reversals = 0, heading = 0;
+    int turn = 0;
     const int64_t m = e - b;
     for (int64_t i = 0; i < m; i++) {
         const double *p = xy + 2 * (b + i), *q = xy + 2 * (b + (i + 1) % m), *r = xy + 2 * (b + (i + 2) % m);
+        if (p[0] == q[0] && p[1] == q[1]) return 0;
         const double o = orient(p[0], p[1], q[0], q[1], r[0], r[1]);
-        if (q[0] != p[0]) {
-            const int h = q[0] > p[0] ? 1 : -1;
-            reversals += heading != 0 && h != heading;
-            heading = h;
-        }
         if (o == 0) continue;
         const int t = o > 0 ? 1 : -1;
         if (turn != 0 && t != turn) return 0;
         turn = t;
     }
-    /* the heading at the start, against the last one: the closing reversal */
-    for (int64_t i = 0; i < m; i++) {
-        const double *p = xy + 2 * (b + i), *q = xy + 2 * (b + (i + 1) % m);
-        if (q[0] != p[0]) {
-            reversals += (q[0] > p[0] ? 1 : -1) != heading;
-            break;
-        }
-    }
-    return reversals <= 2 ? turn : 0;
+    if (reversals(xy, b, e, 0) > 2 || reversals(xy, b, e, 1) > 2) return 0;
+    return turn;
 }
 
 /* Whether some edge line of A (turning `turn`) has all of B on its outer side. */
@@ -478,10 +487,14 @@ static int edge_separates(const double *xy, int64_t ab, int64_t ae, int turn, in
     return 0;
 }
 
-/* Area of the outline xy[b .. e) clipped to the square [x0, x0+size] x [y0, y0+size]. */
+/* Area of the convex outline xy[b .. e) clipped to the square [x0, x0+size]
+ * x [y0, y0+size]; each side of the square adds at most one vertex to a
+ * convex outline, so the buffers hold it (and a clip that would not fit
+ * is refused: -1). */
 static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, double y0, double size)
 {
-    double buf[2][2 * (SIMPLE_MAX_VERTICES + 4)];
+    enum { ROOM = SIMPLE_MAX_VERTICES + 4 };
+    double buf[2][2 * ROOM];
     int m = (int)(e - b);
     memcpy(buf[0], xy + 2 * b, (size_t)m * 2 * sizeof(double));
     int from = 0;
@@ -495,6 +508,7 @@ static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, do
         for (int i = 0; i < m; i++) {
             const double *p = in + 2 * i, *q = in + 2 * ((i + 1) % m);
             const double dp = sign * (p[axis] - bound), dq = sign * (q[axis] - bound);
+            if (k + 2 > ROOM) return -1;
             if (dp >= 0) {
                 out[2 * k] = p[0];
                 out[2 * k + 1] = p[1];
@@ -566,13 +580,17 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             }
         }
     }
-    double covered = 0;
+    double covered = 0, areas[SIMPLE_MAX_CANDIDATES];
     for (int i = 0; i < n; i++) {
         if (surrounds[i]) continue;
         const int32_t k = cand[i];
-        const double area = clipped_area(c->xy, c->offsets[k], c->offsets[k + 1], x0, y0, size);
-        if (area > 0) add(c, k, area);
-        covered += area;
+        areas[i] = clipped_area(c->xy, c->offsets[k], c->offsets[k + 1], x0, y0, size);
+        if (areas[i] < 0) return 0;
+    }
+    for (int i = 0; i < n; i++) {
+        if (surrounds[i]) continue;
+        if (areas[i] > 0) add(c, cand[i], areas[i]);
+        covered += areas[i];
     }
     if (covered < size * size) add(c, behind, size * size - covered);
     return 1;

@@ -212,6 +212,7 @@ static void back_faces(reader *r, const double *xy, const int64_t *offsets, int6
         in.forward[d] = take_double(r, side, 0);
     }
     in.near = take_double(r, side, hostile);
+    in.thickness = take(r, 1) % 2 ? 1e-4 : 0.0;
     in.perspective = (int32_t)(take(r, 1) & 1);
 
     double *xyz = xmalloc((size_t)nv * 3 * sizeof *xyz);

@@ -222,6 +222,9 @@ typedef struct ht_back_faces_input {
     double eye[3];
     double forward[3];         /* unit view direction; depth zv = (p - eye) . forward */
     double near;               /* only zv > near is seen                    */
+    double thickness;          /* a surface whose volume over its area is
+                                  under this fraction of its box's diagonal
+                                  is flat (faces back to back): left whole */
     int32_t perspective;       /* 1: rays from the eye; 0: along forward    */
 } ht_back_faces_input;
 
@@ -230,7 +233,8 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices);
 
 /* hidden[k] = 1 where polygon k is a back face of a closed, consistently
  * oriented, opaque surface wholly in front of the near plane with the eye
- * outside it: no ray reaches it before a front face of the same surface.
+ * outside it, and not flat: no ray reaches it before a front face of the
+ * same surface.
  * Vertices are joined by exact equality of their coordinates. */
 int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
                          uint8_t *hidden, int64_t *n_hidden);

@@ -11,20 +11,18 @@ import numpy as np
 # A face whose plane passes the eye within this fraction of the eye's
 # distance is kept: too near edge-on to call its side reliably.
 FACING_MARGIN = 1e-9
-# A surface enclosing less than this fraction of its box's volume is flat
-# (two faces back to back, say): its orientation is not to be trusted.
-VOLUME_MARGIN = 1e-9
 
 
 def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, eye: np.ndarray,
                       forward: np.ndarray, perspective: bool, near: float,
-                      opaque: np.ndarray | None = None) -> np.ndarray:
+                      opaque: np.ndarray | None = None, thickness: float = 1e-4) -> np.ndarray:
     """Bool (n,): the polygons that are back faces of closed surfaces the eye is outside.
 
     vertices (m, 3) and offsets (n+1,) are the scene's world polygons; the view
     looks along the unit vector ``forward`` from ``eye``, seeing depths
     ``zv > near`` only.  ``opaque`` (bool (n,)) marks the polygons that hide
-    what is behind them (all, when None).
+    what is behind them (all, when None); a surface whose volume over its
+    area is under ``thickness`` of its box's diagonal is flat, left whole.
     """
     n = len(offsets) - 1
     hidden = np.zeros(n, dtype=bool)
@@ -55,16 +53,17 @@ def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, eye: np.ndarray
     pa, pb, pc = local[a], local[b], local[c]
     volume = np.bincount(surface[face], weights=np.einsum("ij,ij->i", pa, np.cross(pb, pc)),
                          minlength=n_surfaces) / 6.0
-    size = np.prod(np.maximum(hi - lo, 0.0), axis=1)
-    ok &= np.abs(volume) > VOLUME_MARGIN * size
-    orientation = np.sign(volume)
-
-    if not ok.any():
-        return hidden
-
     # A back face: its normal (by its vertex order, turned by the surface's
     # orientation to point out) points along the ray that reaches it.
     normal = np.add.reduceat(np.cross(pb - pa, pc - pa), np.cumsum(np.diff(offsets) - 2) - (np.diff(offsets) - 2))
+    area = np.bincount(surface, weights=np.sqrt(np.einsum("ij,ij->i", normal, normal)),
+                       minlength=n_surfaces) / 2.0
+    diagonal = np.sqrt(np.sum((hi - lo) ** 2, axis=1))
+    ok &= np.abs(volume) > area * thickness * diagonal
+    orientation = np.sign(volume)
+    if not ok.any():
+        return hidden
+
     first = vertices[offsets[:-1]]
     ray = first - eye if perspective else np.broadcast_to(forward, first.shape)
     facing = np.einsum("ij,ij->i", normal, ray) * orientation[surface]

@@ -209,3 +209,19 @@ def test_a_five_pointed_star_is_not_taken_for_convex(method):
         px, py = np.meshgrid(x0 + offsets, y0 + offsets)
         want = float(np.mean(winding_numbers(outline, px.ravel(), py.ravel()) != 0))
         assert abs(image[row, col] - want) < 2e-3, (row, col, image[row, col], want)
+
+
+@pytest.mark.parametrize("outline", [
+    # a repeated vertex: its edge of zero length must not count as separating
+    [[0.2, -10], [10, -10], [10, -10], [10, 10], [0.2, 10]],
+    # a spike back along its own line: a turn of zero, not a convex outline
+    [[0.2, -10], [10, -10], [10, 10], [0.6, 10], [0.6, -5], [0.6, 10], [0.2, 10]],
+])
+def test_outlines_that_only_look_convex_are_not_summed(outline):
+    # In front: the rectangle x in [-10, 0.5]; behind it, the outline from
+    # x = 0.2 on.  The pixel x in [0, 1] shows the front half and the back half.
+    front = rect(-10, 0.5, -10, 10, z=1.0, color=0.5)
+    back = {"vertices": [[x, y, 0.0] for x, y in outline], "color": 1.0}
+    for method in METHODS:
+        image = render(parse_scene(flat([back, front])), RenderOptions(aa="exact", method=method)).image
+        assert abs(image[3, 4] - 0.75) < 1e-12, method

@@ -210,3 +210,28 @@ def test_no_cull_flag_keeps_every_polygon(tmp_path):
         assert result.exit_code == 0, result.output
         count = json.loads(stats.read_text())["polygons_culled"]["hidden_back_faces"]
         assert (count > 0) == culled
+
+
+def test_a_cone_with_thousands_of_faces_at_its_apex():
+    # the edges at one point are many: they are matched by sorting, not pairwise
+    n = 3000
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    ring = np.stack([0.6 * np.cos(t), 0.6 * np.sin(t), np.full(n, -0.4)], axis=1)
+    apex = [0.0, 0.0, 0.6]
+    sides = [[apex, ring[i].tolist(), ring[(i + 1) % n].tolist()] for i in range(n)]
+    base = [ring[::-1].tolist()]
+    data = scene_of(sides + base, camera=dict(OUTSIDE, eye=[0.4, -2.5, 3.0]), width=48, height=48)
+    mask = hidden(data)
+    assert 0.2 * n < mask.sum() < 0.8 * n
+    assert_same_picture(data)
+
+
+def test_faces_back_to_back_that_leave_their_plane_are_flat_still():
+    # Two quads on the same four corners, once each way, the corners off
+    # their plane by 0.8e-5 (the scene may have 1e-5): their diagonals
+    # enclose a sliver, but which is nearer is a tie, and both stay.
+    w = 0.8e-5
+    quad = [[-0.5, -0.5, w], [0.5, -0.5, -w], [0.5, 0.5, w], [-0.5, 0.5, -w]]
+    data = scene_of([quad[::-1], quad, cube((2, 0, 0))[0], cube((2, 0, 0))[1]])
+    assert not hidden(data).any()
+    assert_same_picture(data)

@@ -15,6 +15,7 @@ out/`` gives ``out/cubes.png`` (and ``cubes.npy``, ``cubes.json`` in the
 from __future__ import annotations
 
 import abc
+import dataclasses
 import io
 import json
 import os
@@ -285,9 +286,6 @@ class Executor(abc.ABC):
     """Runs render work somewhere and yields ``(job, Rendered or Failure, seconds)``
     in the order the work finishes.  ``stop()`` ends the taking of new jobs."""
 
-    #: renders this executor runs side by side here
-    workers = 1
-
     def __init__(self):
         self.stopped = False
 
@@ -300,6 +298,11 @@ class Executor(abc.ABC):
 
     def close(self) -> None:
         pass
+
+    def threads_per_render(self) -> Optional[int]:
+        """Threads each render may take, when the options leave it open:
+        None, the automatic choice (a render at a time has the cores)."""
+        return None
 
 
 class SerialExecutor(Executor):
@@ -346,10 +349,14 @@ class ProcessExecutor(Executor):
 
     def __init__(self, jobs: int, task: Callable = render_file):
         super().__init__()
-        self.jobs = self.workers = max(1, jobs)
+        self.jobs = max(1, jobs)
         self.task = task
         self._pool = None
         self._ctx = _mp_context()
+
+    def threads_per_render(self) -> int:
+        """Scenes side by side share the cores out."""
+        return max(1, available_cores() // self.jobs)
 
     def _new_pool(self, workers: int):
         from concurrent.futures import ProcessPoolExecutor
@@ -462,6 +469,10 @@ class DaskExecutor(Executor):
             raise BatchError(f"--scheduler {scheduler}: cannot reach the scheduler: "
                              f"{' '.join(str(e).split()) or type(e).__name__}") from None
 
+    def threads_per_render(self) -> int:
+        """One: a worker machine runs as many scenes as it has worker threads."""
+        return 1
+
     def results(self, jobs, options):
         distributed = self._distributed
         pending = iter(jobs)
@@ -525,6 +536,8 @@ def run_batch(jobs: list[Job], options: RenderOptions, executor: Executor,
     """
     result = BatchResult()
     t0 = time.perf_counter()
+    if options.threads is None:
+        options = dataclasses.replace(options, threads=executor.threads_per_render())
     try:
         for job, out, seconds in executor.results(jobs, options):
             if isinstance(out, Rendered):

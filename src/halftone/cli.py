@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-import dataclasses
 import sys
 
 import click
@@ -164,12 +163,6 @@ def render_command(scenes, output, ids_path, width, height, stats_path, manifest
         executor = batch.make_executor(jobs, scheduler, len(planned))
     except batch.BatchError as e:
         raise BadInput(str(e)) from None
-    if options.threads is None and (scheduler or executor.workers > 1):
-        # Scenes side by side share the cores out (a scheduler's workers: one each).
-        from halftone.render import available_cores
-
-        share = 1 if scheduler else max(1, available_cores() // executor.workers)
-        options = dataclasses.replace(options, threads=share)
     reporter = batch.Reporter(len(planned), stream=sys.stderr)
     result = batch.run_batch(planned, options, executor, keep_going=keep_going, reporter=reporter)
     reporter.finish(result)

@@ -20,8 +20,12 @@ A surface keeps all its polygons unless every condition below holds:
 - wholly in front of the near plane: nothing clips it open, and the eye is
   outside it (a surface round the eye would pass behind it too, and so would
   one of its vertices);
-- it encloses a volume, whose sign says which way its faces point (two faces
-  back to back enclose none, and which of them is nearer is a tie).
+- it encloses a volume, whose sign says which way its faces point, and is
+  not flat: its mean thickness (volume over area) is at least ten times the
+  non-planarity a scene's polygons may have (HALFTONE_PLANARITY) of its size.
+  Two faces back to back enclose nothing, and which is nearer is a tie the
+  lower index wins; two that leave their plane as far as allowed enclose a
+  sliver between their diagonals, and are as much a tie.
 
 What is assumed, not checked: that the surface does not pass through itself
 so as to turn part of it inside out (a region of negative winding number).
@@ -36,6 +40,7 @@ from typing import Optional
 import numpy as np
 
 from halftone import kernel
+from halftone.limits import current_limits
 
 
 def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
@@ -48,4 +53,13 @@ def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
     (csrc/closed.c), linear in the polygons.
     """
     return kernel.hidden_back_faces(vertices, offsets, view.eye, view.basis[2], view.perspective,
-                                    view.near, opaque)
+                                    view.near, opaque, thickness=flat_thickness())
+
+
+def flat_thickness() -> float:
+    """The mean thickness, over a surface's size, under which it is flat."""
+    return FLAT_THICKNESS_PER_PLANARITY * current_limits().planarity
+
+
+#: A surface is flat below this many times the allowed non-planarity.
+FLAT_THICKNESS_PER_PLANARITY = 10.0

@@ -264,13 +264,16 @@ def winding(polygons: KernelPolygons, k: int, x: float, y: float) -> int:
 
 
 def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
-                      near: float, opaque: Optional[np.ndarray] = None) -> np.ndarray:
+                      near: float, opaque: Optional[np.ndarray] = None,
+                      thickness: float = 1e-4) -> np.ndarray:
     """Bool (n,): the back faces of closed surfaces the eye is outside (csrc/closed.c).
 
     xyz (m, 3) and offsets (n+1,) are world polygons; the view looks from
     ``eye`` along the unit vector ``forward`` and sees depths above ``near``;
     ``opaque`` (bool (n,)) marks the polygons that hide what is behind them
-    (all, when None).  See halftone.closed_surfaces for the conditions.
+    (all, when None); a surface thinner (volume over area) than ``thickness``
+    of its box's diagonal is left whole.  See halftone.closed_surfaces for
+    the conditions.
     """
     xyz = _as_c(xyz, np.float64, (3,), "xyz")
     offsets = _as_c(offsets, np.int64, (), "offsets")
@@ -297,6 +300,7 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     s.eye = [float(v) for v in eye]
     s.forward = [float(v) for v in forward]
     s.near = float(near)
+    s.thickness = float(thickness)
     s.perspective = int(bool(perspective))
     count = ffi.new("int64_t *")
     status = lib.ht_hidden_back_faces(s, ffi.from_buffer(scratch), size,

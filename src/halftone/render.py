@@ -99,7 +99,9 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     translucent = translucent_polygons(scene, screen, options.mode)
-    threads = options.threads or automatic_threads(screen.kernel.n_polygons)
+    threads = options.threads if options.threads is not None else automatic_threads(screen.kernel.n_polygons)
+    if not 1 <= threads <= 64:
+        raise ValueError(f"threads must be from 1 to 64, got {threads}")
     try:
         entries, segments, fragments, sub, layers = kernel.subdivide(
             screen.kernel, width, height, method=options.method, devices=options.devices,
