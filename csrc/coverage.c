@@ -487,42 +487,57 @@ static int edge_separates(const double *xy, int64_t ab, int64_t ae, int turn, in
     return 0;
 }
 
-/* Area of the convex outline xy[b .. e) clipped to the square [x0, x0+size]
- * x [y0, y0+size]; each side of the square adds at most one vertex to a
- * convex outline, so the buffers hold it (and a clip that would not fit
- * is refused: -1). */
-static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, double y0, double size)
+enum { CLIP_ROOM = 2 * SIMPLE_MAX_VERTICES + 8 };
+
+/* Clip the convex outline in[0 .. m) to the half-plane where
+ * side * orient(a, b, p) >= 0, into out; the new count, or -1 if it would
+ * not fit (it cannot, for a convex outline: each line adds one vertex). */
+static int clip_line(const double *in, int m, double *out,
+                     double ax, double ay, double bx, double by, double side)
 {
-    enum { ROOM = SIMPLE_MAX_VERTICES + 4 };
-    double buf[2][2 * ROOM];
-    int m = (int)(e - b);
-    memcpy(buf[0], xy + 2 * b, (size_t)m * 2 * sizeof(double));
-    int from = 0;
-    for (int side = 0; side < 4 && m > 0; side++) {
-        const int axis = side & 1;                      /* 0: x, 1: y */
-        const double bound = (side < 2 ? 0.0 : size) + (axis ? y0 : x0);
-        const double sign = side < 2 ? 1.0 : -1.0;      /* keep v >= bound, then v <= bound */
-        const double *in = buf[from];
-        double *out = buf[1 - from];
-        int k = 0;
-        for (int i = 0; i < m; i++) {
-            const double *p = in + 2 * i, *q = in + 2 * ((i + 1) % m);
-            const double dp = sign * (p[axis] - bound), dq = sign * (q[axis] - bound);
-            if (k + 2 > ROOM) return -1;
-            if (dp >= 0) {
-                out[2 * k] = p[0];
-                out[2 * k + 1] = p[1];
-                k++;
-            }
-            if ((dp >= 0) != (dq >= 0)) {
-                const double t = dp / (dp - dq);
-                out[2 * k] = p[0] + t * (q[0] - p[0]);
-                out[2 * k + 1] = p[1] + t * (q[1] - p[1]);
-                out[2 * k + axis] = bound;
-                k++;
-            }
+    int k = 0;
+    for (int i = 0; i < m; i++) {
+        const double *p = in + 2 * i, *q = in + 2 * ((i + 1) % m);
+        const double dp = side * orient(ax, ay, bx, by, p[0], p[1]);
+        const double dq = side * orient(ax, ay, bx, by, q[0], q[1]);
+        if (k + 2 > CLIP_ROOM) return -1;
+        if (dp >= 0) {
+            out[2 * k] = p[0];
+            out[2 * k + 1] = p[1];
+            k++;
         }
-        m = k;
+        if ((dp >= 0) != (dq >= 0)) {
+            const double t = dp / (dp - dq);
+            out[2 * k] = p[0] + t * (q[0] - p[0]);
+            out[2 * k + 1] = p[1] + t * (q[1] - p[1]);
+            k++;
+        }
+    }
+    return k;
+}
+
+/* Area of the convex outline xy[b .. e) clipped to the square [x0, x0+size]
+ * x [y0, y0+size] and, when ge > gb, to the convex outline xy[gb .. ge)
+ * turning g_turn: their common part.  -1 if a clip does not fit. */
+static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, double y0, double size,
+                           int64_t gb, int64_t ge, int g_turn)
+{
+    double buf[2][2 * CLIP_ROOM];
+    int m = (int)(e - b), from = 0;
+    memcpy(buf[0], xy + 2 * b, (size_t)m * 2 * sizeof(double));
+    const double x1 = x0 + size, y1 = y0 + size;
+    const double square[5][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}, {x0, y0}};
+    for (int side = 0; side < 4 && m > 0; side++) {
+        m = clip_line(buf[from], m, buf[1 - from], square[side][0], square[side][1],
+                      square[side + 1][0], square[side + 1][1], 1.0);
+        if (m < 0) return -1;
+        from = 1 - from;
+    }
+    const int64_t g_m = ge - gb;
+    for (int64_t i = 0; i < g_m && m > 0; i++) {
+        const double *p = xy + 2 * (gb + i), *q = xy + 2 * (gb + (i + 1) % g_m);
+        m = clip_line(buf[from], m, buf[1 - from], p[0], p[1], q[0], q[1], (double)g_turn);
+        if (m < 0) return -1;
         from = 1 - from;
     }
     double twice = 0;
@@ -534,65 +549,83 @@ static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, do
     return 0.5 * fabs(twice);
 }
 
-/* Add the exact areas to c->acc_* if the square is of that kind; else 0. */
+/* Add the exact areas to c->acc_* if the square is of that kind; else 0.
+ * The kind: the candidates are convex; wherever two overlap (a surrounder
+ * overlaps everything), one is in front of the other at all four corners of
+ * the square, so everywhere in it (the planes are flat); and the ones in
+ * front of any one candidate do not overlap each other.  Then a candidate
+ * is seen in its part of the square less its common parts with those in
+ * front of it (Catmull's front-to-back clipping, where the pieces simply
+ * add), and the background in what is left.  A mesh's neighbours meeting
+ * edge to edge overlap nowhere; where a mesh passes in front of itself, the
+ * faces behind are cut by the few in front. */
 static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
                           const int32_t *cand, const uint8_t *surrounds, int n)
 {
     if (n > SIMPLE_MAX_CANDIDATES) return 0;
     int turn[SIMPLE_MAX_CANDIDATES];
     double boxes[4 * SIMPLE_MAX_CANDIDATES];
-    int32_t behind = -1;
     for (int i = 0; i < n; i++) {
-        const int32_t k = cand[i];
-        const int64_t b = c->offsets[k], e = c->offsets[k + 1];
-        if (surrounds[i]) {
-            if (behind >= 0) return 0;
-            behind = k;
-            continue;
-        }
+        const int64_t b = c->offsets[cand[i]], e = c->offsets[cand[i] + 1];
+        turn[i] = 0;
+        if (surrounds[i]) continue;
         if (e - b > SIMPLE_MAX_VERTICES) return 0;
         turn[i] = convex_turn(c->xy, b, e);
         if (turn[i] == 0) return 0;
         ht__bbox(c->xy, b, e, boxes + 4 * i);
     }
+    /* in_front[i][j]: 1 where i and j overlap and i is in front */
+    uint8_t in_front[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
     for (int i = 0; i < n; i++) {
-        if (surrounds[i]) continue;
-        const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
-        const double *bi = boxes + 4 * i;
+        in_front[i][i] = 0;
         for (int j = i + 1; j < n; j++) {
-            if (surrounds[j]) continue;
-            const double *bj = boxes + 4 * j;
-            if (bi[2] <= bj[0] || bj[2] <= bi[0] || bi[3] <= bj[1] || bj[3] <= bi[1]) continue;
-            const int64_t jb = c->offsets[cand[j]], je = c->offsets[cand[j] + 1];
-            if (!edge_separates(c->xy, ib, ie, turn[i], jb, je)
-                && !edge_separates(c->xy, jb, je, turn[j], ib, ie))
-                return 0;  /* these two overlap */
-        }
-    }
-    if (behind >= 0) {  /* in front of the surrounder at the corners: everywhere */
-        for (int i = 0; i < n; i++) {
-            if (surrounds[i]) continue;
-            const int32_t k = cand[i];
+            in_front[i][j] = in_front[j][i] = 0;
+            if (!surrounds[i] && !surrounds[j]) {
+                const double *bi = boxes + 4 * i, *bj = boxes + 4 * j;
+                if (bi[2] <= bj[0] || bj[2] <= bi[0] || bi[3] <= bj[1] || bj[3] <= bi[1]) continue;
+                const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
+                const int64_t jb = c->offsets[cand[j]], je = c->offsets[cand[j] + 1];
+                if (edge_separates(c->xy, ib, ie, turn[i], jb, je)
+                    || edge_separates(c->xy, jb, je, turn[j], ib, ie))
+                    continue;
+            }
+            int i_ahead = 0;
             for (int corner = 0; corner < 4; corner++) {
                 const double x = x0 + size * (corner & 1), y = y0 + size * (corner >> 1);
-                const double d = key_at(c, behind, x, y) - key_at(c, k, x, y);
-                if (d < 0 || (d == 0 && behind < k)) return 0;
+                const double d = key_at(c, cand[j], x, y) - key_at(c, cand[i], x, y);
+                i_ahead += d > 0 || (d == 0 && cand[i] < cand[j]);
             }
+            if (i_ahead == 4) in_front[i][j] = 1;
+            else if (i_ahead == 0) in_front[j][i] = 1;
+            else return 0;  /* they cut through each other here: slabs */
         }
     }
-    double covered = 0, areas[SIMPLE_MAX_CANDIDATES];
+    double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
     for (int i = 0; i < n; i++) {
-        if (surrounds[i]) continue;
-        const int32_t k = cand[i];
-        areas[i] = clipped_area(c->xy, c->offsets[k], c->offsets[k + 1], x0, y0, size);
-        if (areas[i] < 0) return 0;
+        const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
+        double area = surrounds[i] ? size * size : clipped_area(c->xy, ib, ie, x0, y0, size, 0, 0, 0);
+        if (area < 0) return 0;
+        for (int j = 0; j < n && area > 0; j++) {
+            if (!in_front[j][i]) continue;
+            if (surrounds[j]) {
+                area = 0;  /* all of it is behind a surrounder */
+                break;
+            }
+            for (int k = 0; k < j; k++)  /* those in front must not overlap */
+                if (in_front[k][i] && (in_front[k][j] || in_front[j][k])) return 0;
+            const int64_t jb = c->offsets[cand[j]], je = c->offsets[cand[j] + 1];
+            const double common = surrounds[i]
+                ? clipped_area(c->xy, jb, je, x0, y0, size, 0, 0, 0)
+                : clipped_area(c->xy, ib, ie, x0, y0, size, jb, je, turn[j]);
+            if (common < 0) return 0;
+            area -= common;
+        }
+        seen[i] = area > 0 ? area : 0;
+        covered += seen[i];
     }
-    for (int i = 0; i < n; i++) {
-        if (surrounds[i]) continue;
-        if (areas[i] > 0) add(c, cand[i], areas[i]);
-        covered += areas[i];
-    }
-    if (covered < size * size) add(c, behind, size * size - covered);
+    for (int i = 0; i < n; i++)
+        if (seen[i] > 0) add(c, cand[i], seen[i]);
+    if (covered < size * size) add(c, -1, size * size - covered);
     return 1;
 }
 

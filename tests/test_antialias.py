@@ -225,3 +225,16 @@ def test_outlines_that_only_look_convex_are_not_summed(outline):
     for method in METHODS:
         image = render(parse_scene(flat([back, front])), RenderOptions(aa="exact", method=method)).image
         assert abs(image[3, 4] - 0.75) < 1e-12, method
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_faces_in_front_of_others_are_cut_out_of_them_exactly(method):
+    # A mesh passing in front of itself: two triangles meeting along a
+    # diagonal (z = 1) over a rectangle (z = 0), in the pixel x, y in [0, 1].
+    # The triangles cover 0.32 each; the rectangle's strip x in [0.5, 1]
+    # shows 0.5 - 0.3 * 0.8 = 0.26; the background the 0.10 left.
+    t1 = {"vertices": [[0, 0, 1], [0.8, 0, 1], [0.8, 0.8, 1]], "color": 0.2}
+    t2 = {"vertices": [[0, 0, 1], [0.8, 0.8, 1], [0, 0.8, 1]], "color": 0.4}
+    back = rect(0.5, 10, -10, 10, z=0.0, color=1.0)
+    image = render(parse_scene(flat([back, t1, t2])), RenderOptions(aa="exact", method=method)).image
+    assert abs(image[3, 4] - (0.2 * 0.32 + 0.4 * 0.32 + 1.0 * 0.26)) < 1e-12
