@@ -123,10 +123,10 @@ def _worker_main(conn, scene_dict):       # pragma: no cover (subprocess)
             return
         if msg is None:
             return
-        method, aa, width, height, repeat, budget = msg
+        method, aa, width, height, repeat, budget, threads = msg
         try:
             opts = RenderOptions(width=width, height=height, method=method,
-                                 aa=aa, mode="flat", threads=1)
+                                 aa=aa, mode="flat", threads=threads)
             res, best, runs = bc.repeat_best(
                 lambda: render(scene, opts), repeat, budget,
                 bc.render_measures)
@@ -192,12 +192,13 @@ class HalftoneWorker:
             self.conn.close()
         self.proc = self.conn = None
 
-    def run(self, method, aa, width, height, repeat, budget, timeout):
-        """("ok", payload) | ("timeout", reason) | ("error", reason)."""
+    def run(self, method, aa, width, height, repeat, budget, timeout, threads=None):
+        """("ok", payload) | ("timeout", reason) | ("error", reason); threads
+        None: the renderer's automatic choice."""
         try:
             if self.proc is None:
                 self._start()
-            self.conn.send((method, aa, width, height, repeat, budget))
+            self.conn.send((method, aa, width, height, repeat, budget, threads))
             if self._wait(timeout + budget):
                 return self.conn.recv()
         except (EOFError, OSError, RuntimeError) as e:
@@ -281,7 +282,8 @@ def bench_scene(name: str, width: int, height: int, args, peers,
                 r = row(f"halftone-{m}", f"aa{s}" if s != "exact" else "exact")
                 bc.progress(f"aa {name}: halftone {m} --aa {s}")
                 kind, got = worker.run(m, _aa_value(s), width, height,
-                                       args.repeat, args.budget, args.timeout)
+                                       args.repeat, args.budget, args.timeout,
+                                       threads=args.threads)
                 if kind != "ok":
                     r.update(status=kind, note=got)
                     continue
@@ -346,7 +348,8 @@ def bench_scaling(args, settings) -> List[dict]:
                     bc.progress(f"aa scaling {name} {w}x{h} --aa {s}")
                     kind, res = worker.run(args.scale_method, _aa_value(s),
                                            w, h, args.scale_repeat,
-                                           1.5 * args.budget, args.timeout)
+                                           1.5 * args.budget, args.timeout,
+                                           threads=1)  # the work, not its spread
                     got[(s, w)] = {"kind": kind, "res": res}
         finally:
             worker.close()
@@ -675,6 +678,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--settings", default="0,1,2,3,exact",
                     help="halftone --aa settings (default 0,1,2,3,exact)")
     ap.add_argument("--methods", default="edge,quad")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="halftone's threads (default: its automatic choice, as a user "
+                         "gets it; the outside renderers use theirs)")
     ap.add_argument("--peers", default="zbuffer,moderngl,matplotlib",
                     help="outside renderers (default all three; '' for none)")
     ap.add_argument("--ref-factor", type=int, default=64,
@@ -741,7 +747,8 @@ def run(args) -> int:
                           f"{os.environ.get('LP_NUM_THREADS', 'unset (one per core)')}")
             peer_notes.append(f"  {p.name}: ok" + (f" ({extra})" if extra
                                                   else ""))
-    peer_notes.append(f"  halftone: 1 thread; {os.cpu_count()} cores here")
+    peer_notes.append(f"  halftone: {'automatic threads' if args.threads is None else args.threads} "
+                      f"(target (c): 1 thread); {os.cpu_count()} cores here")
     text = "\n\n".join([
         f"halftone bench aa: {args.width}x{args.height}, flat colours, "
         f"whole-picture time, best of {args.repeat} (fewer once a setting's "
