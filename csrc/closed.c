@@ -5,7 +5,7 @@
  * (at a back face) has entered it through a front face before, so the back
  * faces are hidden whatever else the scene holds (halftone/closed_surfaces.py
  * gives the conditions and what is assumed).  This runs before the
- * subdivision, in world space, in time linear in the polygons: vertices are
+ * subdivision, in world space, in time near linear in the polygons: vertices are
  * joined by exact equality of their coordinates in a hash table, edges are
  * matched in lists by their lower point, and faces joined at an edge are
  * united into surfaces with union-find. */
