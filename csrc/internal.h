@@ -16,6 +16,18 @@
 /* Relation (ht_relation) of the polygon xy[begin..end) with box bbox
  * (x_min, y_min, x_max, y_max) to the closed square of centre (cx, cy) and
  * half side `half` (0: a point).  Inline: it is the kernel's innermost call. */
+/* The winding number's change from the edge a -> b for a horizontal ray
+ * to the right of (cx, cy), given side = the edge's orientation at the
+ * point (> 0: the point is left of a -> b): half-open in y, so that a point
+ * on an edge shared by two polygons is inside exactly one of them.  The
+ * classification loops count with it; ht__winding (classify.c) applies the
+ * same rule but computes the side only for edges the ray crosses. */
+static inline int ht__crossing(double ay, double by, double cy, double side)
+{
+    if (ay <= cy) return by > cy && side > 0;
+    return -(by <= cy && side < 0);
+}
+
 static inline int ht__relation(const double *xy, int64_t begin, int64_t end,
                                const double *bbox, double cx, double cy, double half)
 {
@@ -43,11 +55,7 @@ static inline int ht__relation(const double *xy, int64_t begin, int64_t end,
             && fmin(ax, bx) <= hi_x && fmax(ax, bx) >= lo_x
             && fmin(ay, by) <= hi_y && fmax(ay, by) >= lo_y)
             return HT_INTERSECTING;
-        if (ay <= cy) {
-            if (by > cy && side > 0) winding++;
-        } else {
-            if (by <= cy && side < 0) winding--;
-        }
+        winding += ht__crossing(ay, by, cy, side);
         ax = bx;
         ay = by;
     }

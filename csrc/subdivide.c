@@ -174,12 +174,7 @@ static int relation_counting(subdivision *s, int32_t k, const double *bbox,
             if (found++) return HT_INTERSECTING;  /* a second one: not simple */
             *first_edge = i;
         } else {
-            const double side = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-            if (ay <= cy) {
-                if (by > cy && side > 0) winding++;
-            } else {
-                if (by <= cy && side < 0) winding--;
-            }
+            winding += ht__crossing(ay, by, cy, (bx - ax) * (cy - ay) - (by - ay) * (cx - ax));
         }
         ax = bx;
         ay = by;
