@@ -47,6 +47,7 @@ typedef struct subdivision {
     int32_t *tag_level;       /* [n] level where one edge was found crossing */
     int64_t *tag_edge;        /* [n] that edge's end vertex                  */
     int8_t *tag_inside;       /* [n] +1: inside is the edge's positive side  */
+    const int8_t *orient;     /* [n] shared: a triangle's turn (triangle_turn) */
     int32_t width, height;
     int method, shelve_hidden, one_edge_tags, three_part_list;
     int aa;                   /* ht_options.aa */
@@ -152,6 +153,43 @@ static inline int64_t edge_start(const subdivision *s, int32_t k, int64_t end_ve
     return end_vertex == s->offsets[k] ? s->offsets[k + 1] - 1 : end_vertex - 1;
 }
 
+/* Which side of each of its edges a triangle's inside is: +1 the positive
+ * side (the side function of segment_meets and tag_one_edge), -1 the
+ * negative, 0 not known this way (not a triangle, or one so thin that the
+ * sign of its area might be rounding).  Where one edge alone of a simple
+ * polygon meets a square, that edge cuts the square in two and no other
+ * edge enters it, so one part is wholly inside: the side this gives, with
+ * no winding numbers at the corners. */
+static int8_t triangle_turn(const double *xy, const int64_t *offsets, int64_t k)
+{
+    const int64_t b = offsets[k];
+    if (offsets[k + 1] - b != 3) return 0;
+    const double ux = xy[2 * b + 2] - xy[2 * b], uy = xy[2 * b + 3] - xy[2 * b + 1];
+    const double vx = xy[2 * b + 4] - xy[2 * b], vy = xy[2 * b + 5] - xy[2 * b + 1];
+    const double cross = ux * vy - uy * vx;
+    /* the products' rounding is about 1e-16 of their size: far below this */
+    if (!(fabs(cross) > 1e-9 * (fabs(ux * vy) + fabs(uy * vx)))) return 0;
+    return cross > 0 ? 1 : -1;
+}
+
+/* Where one edge alone of polygon k meets the square: are the parts of the
+ * square on the edge's positive and negative sides inside k?  (px, py),
+ * (nx, ny): the corners farthest from the edge on either side, whose
+ * winding numbers tell when the triangle's turn does not.  Returns the edge
+ * tests spent. */
+static inline int corner_insides(const subdivision *s, int32_t k, double px, double py,
+                                 double nx, double ny, int *pos_in, int *neg_in)
+{
+    if (s->orient[k]) {
+        *pos_in = s->orient[k] > 0;
+        *neg_in = !*pos_in;
+        return 0;
+    }
+    *pos_in = ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], px, py) != 0;
+    *neg_in = ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], nx, ny) != 0;
+    return (int)(2 * (s->offsets[k + 1] - s->offsets[k]));
+}
+
 /* The full classification, also counting the edges that cross the square (up
  * to two) and giving the first one, for the edge method and the tags. */
 static int relation_counting(subdivision *s, int32_t k, const double *bbox,
@@ -209,9 +247,8 @@ static void tag_one_edge(subdivision *s, int32_t k, int64_t e, int level,
         if (side < best_neg) { best_neg = side; nx = x; ny = y; }
     }
     if (!(best_pos > 0 && best_neg < 0)) return;
-    const int w_pos = ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], px, py) != 0;
-    const int w_neg = ht__winding(s->xy, s->offsets[k], s->offsets[k + 1], nx, ny) != 0;
-    s->stats->edge_tests += 2 * (s->offsets[k + 1] - s->offsets[k]);
+    int w_pos, w_neg;
+    s->stats->edge_tests += corner_insides(s, k, px, py, nx, ny, &w_pos, &w_neg);
     if (w_pos == w_neg) return;
     s->tag_level[k] = level;
     s->tag_edge[k] = e;
@@ -575,27 +612,35 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
         for (int64_t i = p_lo; i < p_seen; i++) {
             const int32_t k = s->list[i].k;
             const int64_t e = s->crossing[k];
-            int same = 0;
+            int same = 0, same_way = 0;
             if (e >= 0) {
                 const int64_t a = edge_start(s, k, e);
                 const double ux = s->xy[2 * a], uy = s->xy[2 * a + 1];
                 const double vx = s->xy[2 * e], vy = s->xy[2 * e + 1];
-                same = (ux == ax && uy == ay && vx == bx && vy == by)
-                    || (ux == bx && uy == by && vx == ax && vy == ay);
+                same_way = ux == ax && uy == ay && vx == bx && vy == by;
+                same = same_way || (ux == bx && uy == by && vx == ax && vy == ay);
             }
             if (!same) {
                 partial[n_partial++] = k;
                 continue;
             }
             if (n_pos >= MAX_SET || n_neg >= MAX_SET) return 0;
-            const int64_t b = s->offsets[k], end = s->offsets[k + 1];
-            if (hv.pos_corner >= 0
-                && ht__winding(s->xy, b, end, hv.cxs[hv.pos_corner], hv.cys[hv.pos_corner]) != 0)
-                pos_set[n_pos++] = k;
-            if (hv.neg_corner >= 0
-                && ht__winding(s->xy, b, end, hv.cxs[hv.neg_corner], hv.cys[hv.neg_corner]) != 0)
-                neg_set[n_neg++] = k;
-            s->stats->edge_tests += 2 * (end - b);
+            int pos_in, neg_in;
+            if (s->orient[k]) {
+                /* k's inside is on its edge's positive side; that is the
+                 * line's positive side if k runs the edge the same way */
+                pos_in = (s->orient[k] > 0) == same_way;
+                neg_in = !pos_in;
+            } else {
+                const int64_t b = s->offsets[k], end = s->offsets[k + 1];
+                pos_in = hv.pos_corner >= 0
+                    && ht__winding(s->xy, b, end, hv.cxs[hv.pos_corner], hv.cys[hv.pos_corner]) != 0;
+                neg_in = hv.neg_corner >= 0
+                    && ht__winding(s->xy, b, end, hv.cxs[hv.neg_corner], hv.cys[hv.neg_corner]) != 0;
+                s->stats->edge_tests += 2 * (end - b);
+            }
+            if (hv.pos_corner >= 0 && pos_in) pos_set[n_pos++] = k;
+            if (hv.neg_corner >= 0 && neg_in) neg_set[n_neg++] = k;
         }
     } else {
         for (int64_t i = p_lo; i < p_seen; i++) partial[n_partial++] = s->list[i].k;
@@ -813,10 +858,20 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     for (int64_t i = p_lo; i < p_end;) {
         const item it = list[i];
         int r;
-        if (it.x_max < lo_x || it.x_min > hi_x || it.y_max < lo_y || it.y_min > hi_y)
+        if (it.x_max < lo_x || it.x_min > hi_x || it.y_max < lo_y || it.y_min > hi_y) {
             r = HT_DISJOINT;  /* the common case, decided here from the list alone */
-        else
+        } else if (it.x_min >= lo_x && it.x_max <= hi_x && it.y_min >= lo_y && it.y_max <= hi_y) {
+            /* Wholly inside, as classify would find first, but without its
+             * reads of the polygon's arrays: the next common case, a mesh's
+             * small polygons in the squares above them.  (No tag can apply:
+             * a tag means one edge alone meets an ancestor.) */
+            s->crossing[it.k] = -1;
+            s->tag_level[it.k] = NO_TAG;
+            i++;
+            continue;
+        } else {
             r = classify(s, &it, level, cx, cy, h);
+        }
         if (r == HT_INTERSECTING) {
             i++;
             continue;
@@ -1026,7 +1081,8 @@ static int frontier_for(int32_t threads, int32_t levels)
 static size_t per_thread_scratch(int64_t n, int32_t levels, int aa)
 {
     const size_t m = (size_t)n;
-    size_t bytes = m * (2 * sizeof(int64_t) + sizeof(item) + sizeof(int32_t) + sizeof(int8_t))
+    /* the last int8_t: the triangles' turns, kept in the first context's block */
+    size_t bytes = m * (2 * sizeof(int64_t) + sizeof(item) + sizeof(int32_t) + 2 * sizeof(int8_t))
                  + surround_capacity(n, levels) * sizeof(int32_t);
     bytes = (bytes + 15) & ~(size_t)15;
     return bytes + ht__coverage_scratch_size(n, aa);
@@ -1336,6 +1392,9 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.stats = stats;
     s.status = HT_OK;
     s.frontier_level = -1;
+    /* after the first context's private arrays; the jobs' copies share it */
+    int8_t *turns = s.tag_inside + n;
+    s.orient = turns;
 
     for (int64_t k = 0; k < n; k++) {
         double bb[4];
@@ -1346,6 +1405,7 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
         s.list[k].y_max = float_above(bb[3]);
         s.list[k].k = (int32_t)k;
         s.tag_level[k] = NO_TAG;
+        turns[k] = triangle_turn(s.xy, s.offsets, k);
     }
     if (frontier < 0) {
         /* The root's "parent" has every polygon in part 2 and none in part 1. */
