@@ -239,4 +239,12 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices);
 int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
                          uint8_t *hidden, int64_t *n_hidden);
 
+/* Memory at p (bytes) that the caller will fill only in part, such as a
+ * display file sized for a record per pixel: ask the system for ordinary
+ * pages there.  numpy asks Linux for huge pages on large arrays, and a huge
+ * page is zeroed whole at its first write, so records spread thinly over
+ * such an array (one region per tile) would have all of it zeroed.  Does
+ * nothing where the system has no such advice (memory.c). */
+void ht_advise_sparse(void *p, size_t bytes);
+
 #endif

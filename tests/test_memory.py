@@ -68,3 +68,41 @@ def test_resident_memory_stays_under_what_was_allocated():
     data = bench_scenes.few_large(512, 512)
     rss = peak_rss_bytes(data, env=env)
     assert 0 < rss <= peak_memory_bytes(data)
+
+
+def _huge_kib(a) -> int:
+    """AnonHugePages (KiB) of the mappings holding array a (/proc/self/smaps;
+    madvise splits a mapping where the advice changes, so there may be several)."""
+    lo_a = a.__array_interface__["data"][0]
+    hi_a = lo_a + a.nbytes
+    huge, inside = 0, False
+    with open("/proc/self/smaps") as smaps:
+        for line in smaps:
+            head = line.split()[0]
+            if "-" in head and not head.endswith(":"):
+                lo, hi = (int(v, 16) for v in head.split("-"))
+                inside = lo < hi_a and lo_a < hi
+            elif inside and head == "AnonHugePages:":
+                huge += int(line.split()[1])
+    return huge
+
+
+THP = "/sys/kernel/mm/transparent_hugepage/enabled"
+
+
+@pytest.mark.skipif(not os.path.exists(THP) or "[never]" in open(THP).read(),
+                    reason="the system has no transparent huge pages to avoid")
+def test_sparse_output_gets_ordinary_pages():
+    """A display file written thinly (a record here and there, as the
+    threads' tiles write theirs) is paged in only where written: numpy's own
+    large arrays are given huge pages, zeroed 2 MiB at a time."""
+    import numpy as np
+    from halftone.kernel import sparse_empty
+
+    size = 64 << 20
+    plain, sparse = np.empty(size, np.uint8), sparse_empty(size, np.uint8)
+    for a in (plain, sparse):
+        a[:: 2 << 20] = 1   # a byte in every 2 MiB
+    if _huge_kib(plain) == 0:
+        pytest.skip("numpy's large arrays get no huge pages here: nothing to compare")
+    assert _huge_kib(sparse) == 0

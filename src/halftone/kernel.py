@@ -19,6 +19,23 @@ from halftone.errors import KernelError
 ENTRY_FIELDS = ("x", "y", "w", "h", "polygon")
 
 
+def sparse_empty(shape, dtype) -> np.ndarray:
+    """np.empty for scratch and output the kernel fills only in part.
+
+    A display file has room for a record per pixel and gets one per square,
+    the threads' records spread over it by tile.  numpy asks Linux for huge
+    pages on large arrays, and the first write anywhere in a huge page zeroes
+    all 2 MiB of it: at 1024x1024 that zeroing was a quarter of the
+    subdivision's time.  Asked for ordinary pages (before any write), only
+    the pages written are ever zeroed.  (Still numpy's memory, so it counts
+    in tracemalloc's peak like any other array.)
+    """
+    a = np.empty(shape, dtype=dtype)
+    if a.nbytes:
+        lib.ht_advise_sparse(ffi.from_buffer(a), a.nbytes)
+    return a
+
+
 def _check(function: str, status: int) -> None:
     if status != lib.HT_OK:
         reason = ffi.string(lib.ht_strerror(status)).decode()
@@ -171,16 +188,16 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     size = lib.ht_subdivide_scratch_size(c.struct, options)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
-    scratch = np.empty(size, dtype=np.uint8)
+    scratch = sparse_empty(size, np.uint8)
     # Every record covers at least one pixel of the image and no two overlap,
     # so about width*height records suffice; untouched pages cost nothing.
     capacity = lib.ht_display_file_capacity(options)
-    entries = np.empty((capacity, 5), dtype=np.int32)
-    segments = np.empty(capacity if method == "edge" else 0, dtype=SEGMENT_DTYPE)
+    entries = sparse_empty((capacity, 5), np.int32)
+    segments = sparse_empty(capacity if method == "edge" else 0, SEGMENT_DTYPE)
     # Fragments: a few per anti-aliased pixel; on overflow, again with more room.
-    fragments = np.empty(4 * capacity if options.aa else 0, dtype=FRAGMENT_DTYPE)
-    layer_counts = np.empty(capacity if translucent is not None else 0, dtype=np.int32)
-    layers = np.empty(4 * capacity if translucent is not None else 0, dtype=np.int32)
+    fragments = sparse_empty(4 * capacity if options.aa else 0, FRAGMENT_DTYPE)
+    layer_counts = sparse_empty(capacity if translucent is not None else 0, np.int32)
+    layers = sparse_empty(4 * capacity if translucent is not None else 0, np.int32)
     while True:
         out = ffi.new("ht_display_file *")
         out.entries = ffi.from_buffer("ht_entry[]", entries)
@@ -195,10 +212,10 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
         stats = ffi.new("ht_stats *")
         status = lib.ht_subdivide(c.struct, options, ffi.from_buffer(scratch), size, out, stats)
         if status == lib.HT_ERR_CAPACITY and options.aa and len(fragments) < 64 * capacity:
-            fragments = np.empty(2 * len(fragments), dtype=FRAGMENT_DTYPE)
+            fragments = sparse_empty(2 * len(fragments), FRAGMENT_DTYPE)
             continue
         if status == lib.HT_ERR_CAPACITY and len(layers) and len(layers) < 256 * capacity:
-            layers = np.empty(2 * len(layers), dtype=np.int32)
+            layers = sparse_empty(2 * len(layers), np.int32)
             continue
         break
     _check("ht_subdivide", status)
