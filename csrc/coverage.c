@@ -516,32 +516,50 @@ static int clip_line(const double *in, int m, double *out,
     return k;
 }
 
-/* Area of the convex outline xy[b .. e) clipped to the square [x0, x0+size]
- * x [y0, y0+size] and, when ge > gb, to the convex outline xy[gb .. ge)
- * turning g_turn: their common part.  -1 if a clip does not fit. */
-static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, double y0, double size,
-                           int64_t gb, int64_t ge, int g_turn)
+/* The convex outline xy[b .. e) clipped to the square [x0, x0+size] x
+ * [y0, y0+size], into out (CLIP_ROOM points): its count, or -1 if it did
+ * not fit. */
+static int clip_to_square(const double *xy, int64_t b, int64_t e, double x0, double y0, double size,
+                          double *out)
 {
-    double buf[2][2 * CLIP_ROOM];
-    int m = (int)(e - b), from = 0;
-    memcpy(buf[0], xy + 2 * b, (size_t)m * 2 * sizeof(double));
+    double buf[2 * CLIP_ROOM];
+    int m = (int)(e - b);
+    memcpy(out, xy + 2 * b, (size_t)m * 2 * sizeof(double));
     const double x1 = x0 + size, y1 = y0 + size;
     const double square[5][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}, {x0, y0}};
     for (int side = 0; side < 4 && m > 0; side++) {
-        m = clip_line(buf[from], m, buf[1 - from], square[side][0], square[side][1],
+        double *from = side % 2 ? buf : out, *to = side % 2 ? out : buf;  /* ends in out */
+        m = clip_line(from, m, to, square[side][0], square[side][1],
                       square[side + 1][0], square[side + 1][1], 1.0);
         if (m < 0) return -1;
-        from = 1 - from;
     }
+    return m;
+}
+
+/* The convex outline in[0 .. m) clipped to the convex outline xy[gb .. ge)
+ * turning g_turn: their common part, into out (CLIP_ROOM points). */
+static int clip_to_outline(const double *in, int m, const double *xy, int64_t gb, int64_t ge,
+                           int g_turn, double *out)
+{
+    double buf[2][2 * CLIP_ROOM];
     const int64_t g_m = ge - gb;
+    memcpy(buf[0], in, (size_t)m * 2 * sizeof(double));
+    int from = 0;
     for (int64_t i = 0; i < g_m && m > 0; i++) {
         const double *p = xy + 2 * (gb + i), *q = xy + 2 * (gb + (i + 1) % g_m);
         m = clip_line(buf[from], m, buf[1 - from], p[0], p[1], q[0], q[1], (double)g_turn);
         if (m < 0) return -1;
         from = 1 - from;
     }
+    memcpy(out, buf[from], (size_t)(m > 0 ? m : 0) * 2 * sizeof(double));
+    return m;
+}
+
+/* Area of the outline v[0 .. m), taken about (x0, y0) (a corner of its
+ * square: the coordinates are then small, and so is the rounding). */
+static double outline_area(const double *v, int m, double x0, double y0)
+{
     double twice = 0;
-    const double *v = buf[from];
     for (int i = 0; i < m; i++) {
         const int j = (i + 1) % m;
         twice += (v[2 * i] - x0) * (v[2 * j + 1] - y0) - (v[2 * j] - x0) * (v[2 * i + 1] - y0);
@@ -549,38 +567,142 @@ static double clipped_area(const double *xy, int64_t b, int64_t e, double x0, do
     return 0.5 * fabs(twice);
 }
 
+enum { MAX_PIECES = 24 };
+
+/* Area of the convex outline v[0 .. m) outside every one of the convex
+ * outlines xy[fb[f] .. fe[f]) (turning f_turn[f]); -1 if it took more than
+ * MAX_PIECES pieces.  Cutting a convex piece by a convex outline leaves the
+ * parts outside each of its edges in turn, which are convex and do not
+ * overlap: so the pieces stay convex and their areas add. */
+static double area_outside(const double *v, int m, const double *xy, const int64_t *fb,
+                           const int64_t *fe, const int *f_turn, int n_fronts, double x0, double y0)
+{
+    double pieces[2][MAX_PIECES][2 * CLIP_ROOM];
+    int counts[2][MAX_PIECES], n_pieces = 1, from = 0;
+    memcpy(pieces[0][0], v, (size_t)m * 2 * sizeof(double));
+    counts[0][0] = m;
+    for (int f = 0; f < n_fronts && n_pieces > 0; f++) {
+        const int to = 1 - from;
+        int n_to = 0;
+        const int64_t g_m = fe[f] - fb[f];
+        for (int p = 0; p < n_pieces; p++) {
+            double rest[2][2 * CLIP_ROOM];
+            int r_m = counts[from][p], r_at = 0;
+            memcpy(rest[0], pieces[from][p], (size_t)r_m * 2 * sizeof(double));
+            for (int64_t e = 0; e < g_m && r_m > 0; e++) {
+                const double *a = xy + 2 * (fb[f] + e), *b = xy + 2 * (fb[f] + (e + 1) % g_m);
+                if (n_to >= MAX_PIECES) return -1;
+                /* the part outside this edge is a piece; the rest goes on */
+                const int out_m = clip_line(rest[r_at], r_m, pieces[to][n_to], a[0], a[1], b[0], b[1],
+                                            -(double)f_turn[f]);
+                if (out_m < 0) return -1;
+                if (out_m >= 3 && outline_area(pieces[to][n_to], out_m, x0, y0) > 0)
+                    counts[to][n_to++] = out_m;
+                r_m = clip_line(rest[r_at], r_m, rest[1 - r_at], a[0], a[1], b[0], b[1], (double)f_turn[f]);
+                if (r_m < 0) return -1;
+                r_at = 1 - r_at;
+            }
+            /* what is left is inside the front one: hidden */
+        }
+        n_pieces = n_to;
+        from = to;
+    }
+    double area = 0;
+    for (int p = 0; p < n_pieces; p++) area += outline_area(pieces[from][p], counts[from][p], x0, y0);
+    return area;
+}
+
+/* +1 if polygon i is in front of polygon j all over the convex region
+ * v[0 .. m), -1 if j is, 0 if their planes cross inside it.  The planes'
+ * difference is linear, so its signs at the corners tell.  A corner where
+ * the difference is a billionth of its largest in the region counts for
+ * neither: there the two meet (a vertex they share, each plane fitted to
+ * its own vertices), and the part of the region where the order might
+ * differ from the one found is a few billionths of it at most.  Where it is that small at every corner, the
+ * exact signs, ties to the lower number, as everywhere else. */
+static int depth_order(const ht__coverage *c, int32_t i, int32_t j, const double *v, int m)
+{
+    double d[2 * CLIP_ROOM], largest = 0;
+    for (int k = 0; k < m; k++) {
+        d[k] = key_at(c, j, v[2 * k], v[2 * k + 1]) - key_at(c, i, v[2 * k], v[2 * k + 1]);
+        largest = fmax(largest, fabs(d[k]));
+    }
+    const double meeting = 1e-9 * largest;
+    int i_ahead = 0, j_ahead = 0;
+    for (int k = 0; k < m; k++) {
+        i_ahead += d[k] > meeting;
+        j_ahead += d[k] < -meeting;
+    }
+    if (i_ahead && j_ahead) return 0;
+    if (i_ahead) return 1;
+    if (j_ahead) return -1;
+    i_ahead = 0;
+    for (int k = 0; k < m; k++) i_ahead += d[k] > 0 || (d[k] == 0 && i < j);
+    return i_ahead == m ? 1 : (i_ahead == 0 ? -1 : 0);
+}
+
 /* Add the exact areas to c->acc_* if the square is of that kind; else 0.
- * The kind: the candidates are convex; wherever two overlap (a surrounder
- * overlaps everything), one is in front of the other at all four corners of
- * the square, so everywhere in it (the planes are flat); and the ones in
- * front of any one candidate do not overlap each other.  Then a candidate
- * is seen in its part of the square less its common parts with those in
- * front of it (Catmull's front-to-back clipping, where the pieces simply
- * add), and the background in what is left.  A mesh's neighbours meeting
- * edge to edge overlap nowhere; where a mesh passes in front of itself, the
- * faces behind are cut by the few in front. */
+ * The kind: the candidates are convex, and wherever two overlap (a
+ * surrounder overlaps everything), one is in front of the other all over
+ * their common part of the square.  Then a candidate is seen in its part of
+ * the square less the parts of those in front of it (Catmull's front-to-back
+ * clipping): its common parts with them simply subtract where they do not
+ * overlap each other, and else it is cut into convex pieces outside them
+ * all.  The background has what is left.  A mesh's neighbours meeting edge
+ * to edge overlap nowhere; where a mesh passes in front of itself, the
+ * faces behind are cut by the few in front.
+ *
+ * The depth order is tested at the corners of the common part itself, not
+ * of the square: the planes' difference is linear, so its sign there is its
+ * sign all over the part.  (At a mesh's silhouette the face in front and
+ * the one it hides, beyond the fold, are nearly in one plane, and their
+ * planes, extended, often cross somewhere else in the pixel.) */
 static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
                           const int32_t *cand, const uint8_t *surrounds, int n)
 {
     if (n > SIMPLE_MAX_CANDIDATES) return 0;
     int turn[SIMPLE_MAX_CANDIDATES];
     double boxes[4 * SIMPLE_MAX_CANDIDATES];
+    double part[SIMPLE_MAX_CANDIDATES][2 * CLIP_ROOM];  /* each one's part of the square */
+    int part_m[SIMPLE_MAX_CANDIDATES];
+    double part_area[SIMPLE_MAX_CANDIDATES];
+    const double x1 = x0 + size, y1 = y0 + size;
+    const double corners[8] = {x0, y0, x1, y0, x1, y1, x0, y1};
     for (int i = 0; i < n; i++) {
         const int64_t b = c->offsets[cand[i]], e = c->offsets[cand[i] + 1];
         turn[i] = 0;
-        if (surrounds[i]) continue;
+        if (surrounds[i]) {
+            memcpy(part[i], corners, sizeof corners);
+            part_m[i] = 4;
+            part_area[i] = size * size;
+            continue;
+        }
         if (e - b > SIMPLE_MAX_VERTICES) return 0;
         turn[i] = convex_turn(c->xy, b, e);
         if (turn[i] == 0) return 0;
         ht__bbox(c->xy, b, e, boxes + 4 * i);
+        part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, part[i]);
+        if (part_m[i] < 0) return 0;
+        part_area[i] = part_m[i] > 0 ? outline_area(part[i], part_m[i], x0, y0) : 0;
     }
-    /* in_front[i][j]: 1 where i and j overlap and i is in front */
+    /* in_front[i][j]: 1 where i and j overlap and i is in front; common[i][j]
+     * the area of their overlap */
     uint8_t in_front[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
+    double common[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
     for (int i = 0; i < n; i++) {
         in_front[i][i] = 0;
         for (int j = i + 1; j < n; j++) {
             in_front[i][j] = in_front[j][i] = 0;
-            if (!surrounds[i] && !surrounds[j]) {
+            if (!(part_area[i] > 0 && part_area[j] > 0)) continue;
+            double overlap[2 * CLIP_ROOM];
+            const double *region;  /* the common part, whose corners order them */
+            int region_m;
+            if (surrounds[i] || surrounds[j]) {  /* the other's part, or the square */
+                const int other = surrounds[i] ? j : i;
+                region = part[other];
+                region_m = part_m[other];
+                common[i][j] = part_area[other];
+            } else {
                 const double *bi = boxes + 4 * i, *bj = boxes + 4 * j;
                 if (bi[2] <= bj[0] || bj[2] <= bi[0] || bi[3] <= bj[1] || bj[3] <= bi[1]) continue;
                 const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
@@ -588,44 +710,59 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
                 if (edge_separates(c->xy, ib, ie, turn[i], jb, je)
                     || edge_separates(c->xy, jb, je, turn[j], ib, ie))
                     continue;
+                region_m = clip_to_outline(part[i], part_m[i], c->xy, jb, je, turn[j], overlap);
+                if (region_m < 0) return 0;
+                common[i][j] = region_m > 0 ? outline_area(overlap, region_m, x0, y0) : 0;
+                if (!(common[i][j] > 0)) continue;  /* they meet in a line or a point */
+                region = overlap;
             }
-            int i_ahead = 0;
-            for (int corner = 0; corner < 4; corner++) {
-                const double x = x0 + size * (corner & 1), y = y0 + size * (corner >> 1);
-                const double d = key_at(c, cand[j], x, y) - key_at(c, cand[i], x, y);
-                i_ahead += d > 0 || (d == 0 && cand[i] < cand[j]);
-            }
-            if (i_ahead == 4) in_front[i][j] = 1;
-            else if (i_ahead == 0) in_front[j][i] = 1;
+            common[j][i] = common[i][j];
+            const int order = depth_order(c, cand[i], cand[j], region, region_m);
+            if (order > 0) in_front[i][j] = 1;
+            else if (order < 0) in_front[j][i] = 1;
             else return 0;  /* they cut through each other here: slabs */
         }
     }
+    /* Less than this is the residue of rounding, where a face's part in
+     * front cancels all of it: no fragment for it (nor for the background). */
+    const double negligible = 1e-12 * size * size;
     double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
     for (int i = 0; i < n; i++) {
-        const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
-        double area = surrounds[i] ? size * size : clipped_area(c->xy, ib, ie, x0, y0, size, 0, 0, 0);
-        if (area < 0) return 0;
-        for (int j = 0; j < n && area > 0; j++) {
+        double area = part_area[i];
+        int fronts[SIMPLE_MAX_CANDIDATES], n_fronts = 0, fronts_overlap = 0, hidden = 0;
+        /* (all of them: where they overlap, the sum takes off too much) */
+        for (int j = 0; j < n && part_area[i] > 0; j++) {
             if (!in_front[j][i]) continue;
             if (surrounds[j]) {
-                area = 0;  /* all of it is behind a surrounder */
+                hidden = 1;  /* all of it is behind a surrounder */
                 break;
             }
-            for (int k = 0; k < j; k++)  /* those in front must not overlap */
-                if (in_front[k][i] && (in_front[k][j] || in_front[j][k])) return 0;
-            const int64_t jb = c->offsets[cand[j]], je = c->offsets[cand[j] + 1];
-            const double common = surrounds[i]
-                ? clipped_area(c->xy, jb, je, x0, y0, size, 0, 0, 0)
-                : clipped_area(c->xy, ib, ie, x0, y0, size, jb, je, turn[j]);
-            if (common < 0) return 0;
-            area -= common;
+            for (int f = 0; f < n_fronts; f++)
+                fronts_overlap |= in_front[fronts[f]][j] | in_front[j][fronts[f]];
+            fronts[n_fronts++] = j;
+            area -= common[i][j];
         }
-        seen[i] = area > 0 ? area : 0;
+        if (hidden) {
+            area = 0;
+        } else if (fronts_overlap) {
+            /* Those in front overlap each other: the part of i outside all
+             * of them, cut out piece by piece. */
+            int64_t fb[SIMPLE_MAX_CANDIDATES], fe[SIMPLE_MAX_CANDIDATES];
+            int f_turn[SIMPLE_MAX_CANDIDATES];
+            for (int f = 0; f < n_fronts; f++) {
+                fb[f] = c->offsets[cand[fronts[f]]];
+                fe[f] = c->offsets[cand[fronts[f]] + 1];
+                f_turn[f] = turn[fronts[f]];
+            }
+            area = area_outside(part[i], part_m[i], c->xy, fb, fe, f_turn, n_fronts, x0, y0);
+            if (area < 0) return 0;  /* too many pieces */
+        }
+        seen[i] = area > negligible ? area : 0;
         covered += seen[i];
     }
     for (int i = 0; i < n; i++)
         if (seen[i] > 0) add(c, cand[i], seen[i]);
-    if (covered < size * size) add(c, -1, size * size - covered);
+    if (size * size - covered > negligible) add(c, -1, size * size - covered);
     return 1;
 }
 

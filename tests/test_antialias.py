@@ -238,3 +238,43 @@ def test_faces_in_front_of_others_are_cut_out_of_them_exactly(method):
     back = rect(0.5, 10, -10, 10, z=0.0, color=1.0)
     image = render(parse_scene(flat([back, t1, t2])), RenderOptions(aa="exact", method=method)).image
     assert abs(image[3, 4] - (0.2 * 0.32 + 0.4 * 0.32 + 1.0 * 0.26)) < 1e-12
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_face_behind_two_overlapping_faces_is_cut_in_pieces(method):
+    # In the pixel x, y in [0, 1]: a square x, y in [0.1, 0.9] (z = 0), behind
+    # a strip x in [0.3, 0.7], y < 0.5 (z = 1), behind a strip x < 0.5,
+    # y in [0.2, 0.6] (z = 2).  The two in front overlap (x in [0.3, 0.5],
+    # y in [0.2, 0.5]: 0.06), so the back one is seen in 0.64 less their
+    # union in it: 0.16 + 0.16 - 0.06, leaving 0.38.  The middle one shows
+    # 0.2 - 0.06 = 0.14, the front one 0.2, the background 0.28.
+    back = rect(0.1, 0.9, 0.1, 0.9, z=0.0, color=1.0)
+    middle = rect(0.3, 0.7, -10, 0.5, z=1.0, color=0.4)
+    front = rect(-10, 0.5, 0.2, 0.6, z=2.0, color=0.2)
+    image = render(parse_scene(flat([back, middle, front])), RenderOptions(aa="exact", method=method)).image
+    assert abs(image[3, 4] - (1.0 * 0.38 + 0.4 * 0.14 + 0.2 * 0.2)) < 1e-12
+    # Behind a surrounder's worth of background instead, and cut by a
+    # diagonal: the triangle x + y < 1 (z = 2) over the square [0.25, 0.75]^2
+    # (z = 1) over a wall (z = 0).  The square shows its half above the
+    # diagonal, 0.125; the wall 1 - (0.5 + 0.25 - 0.125) = 0.375.
+    wall = rect(-10, 10, -10, 10, z=0.0, color=1.0)
+    square = rect(0.25, 0.75, 0.25, 0.75, z=1.0, color=0.4)
+    corner = {"vertices": [[0, 0, 2], [1, 0, 2], [0, 1, 2]], "color": 0.2}
+    image = render(parse_scene(flat([wall, square, corner])), RenderOptions(aa="exact", method=method)).image
+    assert abs(image[3, 4] - (0.2 * 0.5 + 0.4 * 0.125 + 1.0 * 0.375)) < 1e-12
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_fold_seen_in_perspective_is_exact(method):
+    # A mesh's silhouette: faces that meet at one vertex only, one hiding
+    # part of the other, each plane fitted to its own vertices, so that
+    # their depths at the shared vertex differ by rounding.  The exact areas
+    # against 256 x 256 samples a pixel (each boundary crossing a pixel is
+    # then off by 1/512 at most).
+    from halftone import bench_scenes
+
+    d = bench_scenes.flat_colors(bench_scenes.scene("mesh_1k", 24, 18))
+    image = render(parse_scene(d), RenderOptions(aa="exact", method=method)).image
+    fine = render(parse_scene(d), RenderOptions(aa=8, method=method)).image
+    assert np.abs(image - fine).max() < 8 / 512
+    assert np.sqrt(((image - fine) ** 2).mean()) < 1e-3
