@@ -441,7 +441,7 @@ static int reversals(const double *xy, int64_t b, int64_t e, int axis)
     const int64_t m = e - b;
     int count = 0, first = 0, heading = 0;
     for (int64_t i = 0; i < m; i++) {
-        const double d = xy[2 * (b + (i + 1) % m) + axis] - xy[2 * (b + i) + axis];
+        const double d = xy[2 * (b + (i + 1 < m ? i + 1 : 0)) + axis] - xy[2 * (b + i) + axis];
         if (d == 0) continue;
         const int h = d > 0 ? 1 : -1;
         if (heading == 0) first = h;
@@ -461,7 +461,8 @@ static int convex_turn(const double *xy, int64_t b, int64_t e)
     int turn = 0;
     const int64_t m = e - b;
     for (int64_t i = 0; i < m; i++) {
-        const double *p = xy + 2 * (b + i), *q = xy + 2 * (b + (i + 1) % m), *r = xy + 2 * (b + (i + 2) % m);
+        const double *p = xy + 2 * (b + i), *q = xy + 2 * (b + (i + 1 < m ? i + 1 : i + 1 - m)),
+                     *r = xy + 2 * (b + (i + 2 < m ? i + 2 : i + 2 - m));
         if (p[0] == q[0] && p[1] == q[1]) return 0;
         const double o = orient(p[0], p[1], q[0], q[1], r[0], r[1]);
         if (o == 0) continue;
@@ -478,7 +479,7 @@ static int edge_separates(const double *xy, int64_t ab, int64_t ae, int turn, in
 {
     const int64_t m = ae - ab;
     for (int64_t i = 0; i < m; i++) {
-        const double *p = xy + 2 * (ab + i), *q = xy + 2 * (ab + (i + 1) % m);
+        const double *p = xy + 2 * (ab + i), *q = xy + 2 * (ab + (i + 1 < m ? i + 1 : 0));
         int outside = 1;
         for (int64_t j = bb; j < be && outside; j++)
             outside = turn * orient(p[0], p[1], q[0], q[1], xy[2 * j], xy[2 * j + 1]) <= 0;
@@ -497,7 +498,7 @@ static int clip_line(const double *in, int m, double *out,
 {
     int k = 0;
     for (int i = 0; i < m; i++) {
-        const double *p = in + 2 * i, *q = in + 2 * ((i + 1) % m);
+        const double *p = in + 2 * i, *q = in + 2 * (i + 1 < m ? i + 1 : 0);
         const double dp = side * orient(ax, ay, bx, by, p[0], p[1]);
         const double dq = side * orient(ax, ay, bx, by, q[0], q[1]);
         if (k + 2 > CLIP_ROOM) return -1;
@@ -546,7 +547,7 @@ static int clip_to_outline(const double *in, int m, const double *xy, int64_t gb
     memcpy(buf[0], in, (size_t)m * 2 * sizeof(double));
     int from = 0;
     for (int64_t i = 0; i < g_m && m > 0; i++) {
-        const double *p = xy + 2 * (gb + i), *q = xy + 2 * (gb + (i + 1) % g_m);
+        const double *p = xy + 2 * (gb + i), *q = xy + 2 * (gb + (i + 1 < g_m ? i + 1 : 0));
         m = clip_line(buf[from], m, buf[1 - from], p[0], p[1], q[0], q[1], (double)g_turn);
         if (m < 0) return -1;
         from = 1 - from;
@@ -561,7 +562,7 @@ static double outline_area(const double *v, int m, double x0, double y0)
 {
     double twice = 0;
     for (int i = 0; i < m; i++) {
-        const int j = (i + 1) % m;
+        const int j = i + 1 < m ? i + 1 : 0;
         twice += (v[2 * i] - x0) * (v[2 * j + 1] - y0) - (v[2 * j] - x0) * (v[2 * i + 1] - y0);
     }
     return 0.5 * fabs(twice);
@@ -590,7 +591,7 @@ static double area_outside(const double *v, int m, const double *xy, const int64
             int r_m = counts[from][p], r_at = 0;
             memcpy(rest[0], pieces[from][p], (size_t)r_m * 2 * sizeof(double));
             for (int64_t e = 0; e < g_m && r_m > 0; e++) {
-                const double *a = xy + 2 * (fb[f] + e), *b = xy + 2 * (fb[f] + (e + 1) % g_m);
+                const double *a = xy + 2 * (fb[f] + e), *b = xy + 2 * (fb[f] + (e + 1 < g_m ? e + 1 : 0));
                 if (n_to >= MAX_PIECES) return -1;
                 /* the part outside this edge is a piece; the rest goes on */
                 const int out_m = clip_line(rest[r_at], r_m, pieces[to][n_to], a[0], a[1], b[0], b[1],
@@ -657,90 +658,81 @@ static int depth_order(const ht__coverage *c, int32_t i, int32_t j, const double
  * sign all over the part.  (At a mesh's silhouette the face in front and
  * the one it hides, beyond the fold, are nearly in one plane, and their
  * planes, extended, often cross somewhere else in the pixel.) */
-static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
-                          const int32_t *cand, const uint8_t *surrounds, int n)
-{
-    if (n > SIMPLE_MAX_CANDIDATES) return 0;
+/* The candidates of a square as areas_that_add sees them. */
+typedef struct square_parts {
+    double x0, y0, size;
+    const int32_t *cand;
+    const uint8_t *surrounds;
     int turn[SIMPLE_MAX_CANDIDATES];
     double boxes[4 * SIMPLE_MAX_CANDIDATES];
     double part[SIMPLE_MAX_CANDIDATES][2 * CLIP_ROOM];  /* each one's part of the square */
     int part_m[SIMPLE_MAX_CANDIDATES];
     double part_area[SIMPLE_MAX_CANDIDATES];
-    const double x1 = x0 + size, y1 = y0 + size;
-    const double corners[8] = {x0, y0, x1, y0, x1, y1, x0, y1};
-    for (int i = 0; i < n; i++) {
-        const int64_t b = c->offsets[cand[i]], e = c->offsets[cand[i] + 1];
-        turn[i] = 0;
-        if (surrounds[i]) {
-            memcpy(part[i], corners, sizeof corners);
-            part_m[i] = 4;
-            part_area[i] = size * size;
-            continue;
-        }
-        if (e - b > SIMPLE_MAX_VERTICES) return 0;
-        turn[i] = convex_turn(c->xy, b, e);
-        if (turn[i] == 0) return 0;
-        ht__bbox(c->xy, b, e, boxes + 4 * i);
-        part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, part[i]);
-        if (part_m[i] < 0) return 0;
-        part_area[i] = part_m[i] > 0 ? outline_area(part[i], part_m[i], x0, y0) : 0;
-    }
+    double key_lo[SIMPLE_MAX_CANDIDATES], key_hi[SIMPLE_MAX_CANDIDATES];  /* depth keys over it */
     /* in_front[i][j]: 1 where i and j overlap and i is in front; common[i][j]
-     * the area of their overlap */
+     * the area of their overlap (set for the pairs of one subset) */
     uint8_t in_front[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
     double common[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
-    for (int i = 0; i < n; i++) {
-        in_front[i][i] = 0;
-        for (int j = i + 1; j < n; j++) {
-            in_front[i][j] = in_front[j][i] = 0;
-            if (!(part_area[i] > 0 && part_area[j] > 0)) continue;
+} square_parts;
+
+/* The area each of the candidates use[0 .. m) is seen in, into seen[], if
+ * they alone were in the square; 0 where two of them cut through each other
+ * or the pieces do not fit. */
+static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, int m, double *seen)
+{
+    const int32_t *cand = sp->cand;
+    const uint8_t *surrounds = sp->surrounds;
+    for (int u = 0; u < m; u++) {
+        const int i = use[u];
+        for (int w = u + 1; w < m; w++) {
+            const int j = use[w];
+            sp->in_front[i][j] = sp->in_front[j][i] = 0;
+            if (!(sp->part_area[i] > 0 && sp->part_area[j] > 0)) continue;
             double overlap[2 * CLIP_ROOM];
             const double *region;  /* the common part, whose corners order them */
             int region_m;
             if (surrounds[i] || surrounds[j]) {  /* the other's part, or the square */
                 const int other = surrounds[i] ? j : i;
-                region = part[other];
-                region_m = part_m[other];
-                common[i][j] = part_area[other];
+                region = sp->part[other];
+                region_m = sp->part_m[other];
+                sp->common[i][j] = sp->part_area[other];
             } else {
-                const double *bi = boxes + 4 * i, *bj = boxes + 4 * j;
+                const double *bi = sp->boxes + 4 * i, *bj = sp->boxes + 4 * j;
                 if (bi[2] <= bj[0] || bj[2] <= bi[0] || bi[3] <= bj[1] || bj[3] <= bi[1]) continue;
                 const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
                 const int64_t jb = c->offsets[cand[j]], je = c->offsets[cand[j] + 1];
-                if (edge_separates(c->xy, ib, ie, turn[i], jb, je)
-                    || edge_separates(c->xy, jb, je, turn[j], ib, ie))
+                if (edge_separates(c->xy, ib, ie, sp->turn[i], jb, je)
+                    || edge_separates(c->xy, jb, je, sp->turn[j], ib, ie))
                     continue;
-                region_m = clip_to_outline(part[i], part_m[i], c->xy, jb, je, turn[j], overlap);
+                region_m = clip_to_outline(sp->part[i], sp->part_m[i], c->xy, jb, je, sp->turn[j], overlap);
                 if (region_m < 0) return 0;
-                common[i][j] = region_m > 0 ? outline_area(overlap, region_m, x0, y0) : 0;
-                if (!(common[i][j] > 0)) continue;  /* they meet in a line or a point */
+                sp->common[i][j] = region_m > 0 ? outline_area(overlap, region_m, sp->x0, sp->y0) : 0;
+                if (!(sp->common[i][j] > 0)) continue;  /* they meet in a line or a point */
                 region = overlap;
             }
-            common[j][i] = common[i][j];
+            sp->common[j][i] = sp->common[i][j];
             const int order = depth_order(c, cand[i], cand[j], region, region_m);
-            if (order > 0) in_front[i][j] = 1;
-            else if (order < 0) in_front[j][i] = 1;
+            if (order > 0) sp->in_front[i][j] = 1;
+            else if (order < 0) sp->in_front[j][i] = 1;
             else return 0;  /* they cut through each other here: slabs */
         }
     }
-    /* Less than this is the residue of rounding, where a face's part in
-     * front cancels all of it: no fragment for it (nor for the background). */
-    const double negligible = 1e-12 * size * size;
-    double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
-    for (int i = 0; i < n; i++) {
-        double area = part_area[i];
+    for (int u = 0; u < m; u++) {
+        const int i = use[u];
+        double area = sp->part_area[i];
         int fronts[SIMPLE_MAX_CANDIDATES], n_fronts = 0, fronts_overlap = 0, hidden = 0;
         /* (all of them: where they overlap, the sum takes off too much) */
-        for (int j = 0; j < n && part_area[i] > 0; j++) {
-            if (!in_front[j][i]) continue;
+        for (int w = 0; w < m && sp->part_area[i] > 0; w++) {
+            const int j = use[w];
+            if (j == i || !sp->in_front[j][i]) continue;
             if (surrounds[j]) {
                 hidden = 1;  /* all of it is behind a surrounder */
                 break;
             }
             for (int f = 0; f < n_fronts; f++)
-                fronts_overlap |= in_front[fronts[f]][j] | in_front[j][fronts[f]];
+                fronts_overlap |= sp->in_front[fronts[f]][j] | sp->in_front[j][fronts[f]];
             fronts[n_fronts++] = j;
-            area -= common[i][j];
+            area -= sp->common[i][j];
         }
         if (hidden) {
             area = 0;
@@ -752,16 +744,98 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             for (int f = 0; f < n_fronts; f++) {
                 fb[f] = c->offsets[cand[fronts[f]]];
                 fe[f] = c->offsets[cand[fronts[f]] + 1];
-                f_turn[f] = turn[fronts[f]];
+                f_turn[f] = sp->turn[fronts[f]];
             }
-            area = area_outside(part[i], part_m[i], c->xy, fb, fe, f_turn, n_fronts, x0, y0);
+            area = area_outside(sp->part[i], sp->part_m[i], c->xy, fb, fe, f_turn, n_fronts, sp->x0, sp->y0);
             if (area < 0) return 0;  /* too many pieces */
         }
-        seen[i] = area > negligible ? area : 0;
-        covered += seen[i];
+        seen[i] = area;
+    }
+    return 1;
+}
+
+static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
+                          const int32_t *cand, const uint8_t *surrounds, int n)
+{
+    if (n > SIMPLE_MAX_CANDIDATES) return 0;
+    square_parts sp_store, *sp = &sp_store;
+    sp->x0 = x0;
+    sp->y0 = y0;
+    sp->size = size;
+    sp->cand = cand;
+    sp->surrounds = surrounds;
+    const double x1 = x0 + size, y1 = y0 + size;
+    const double corners[8] = {x0, y0, x1, y0, x1, y1, x0, y1};
+    double key_size = 0;  /* of the terms of the keys: their rounding's scale */
+    for (int i = 0; i < n; i++) {
+        const int64_t b = c->offsets[cand[i]], e = c->offsets[cand[i] + 1];
+        sp->turn[i] = 0;
+        if (surrounds[i]) {
+            memcpy(sp->part[i], corners, sizeof corners);
+            sp->part_m[i] = 4;
+            sp->part_area[i] = size * size;
+        } else {
+            if (e - b > SIMPLE_MAX_VERTICES) return 0;
+            sp->turn[i] = convex_turn(c->xy, b, e);
+            if (sp->turn[i] == 0) return 0;
+            ht__bbox(c->xy, b, e, sp->boxes + 4 * i);
+            sp->part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, sp->part[i]);
+            if (sp->part_m[i] < 0) return 0;
+            sp->part_area[i] = sp->part_m[i] > 0 ? outline_area(sp->part[i], sp->part_m[i], x0, y0) : 0;
+        }
+        sp->key_lo[i] = INFINITY;
+        sp->key_hi[i] = -INFINITY;
+        const double *plane = c->planes + 3 * (size_t)cand[i];
+        for (int v = 0; v < sp->part_m[i]; v++) {
+            const double x = sp->part[i][2 * v], y = sp->part[i][2 * v + 1];
+            const double key = key_at(c, cand[i], x, y);
+            sp->key_lo[i] = fmin(sp->key_lo[i], key);
+            sp->key_hi[i] = fmax(sp->key_hi[i], key);
+            key_size = fmax(key_size, fabs(plane[0] * x) + fabs(plane[1] * y) + fabs(plane[2]));
+        }
+    }
+    /* The front layer: by nearest depth, the first ones whose parts could
+     * fill the square, and all that are anywhere nearer than the farthest
+     * point of one of those.  If they fill it, the rest are behind them
+     * all, everywhere: hidden, whatever they do to each other.  (In a mesh
+     * seen at its folds, most of a pixel's faces are there.) */
+    int order[SIMPLE_MAX_CANDIDATES] = {0};
+    for (int i = 0; i < n; i++) {
+        int at = i;
+        while (at > 0 && sp->key_lo[order[at - 1]] > sp->key_lo[i]) {
+            order[at] = order[at - 1];
+            at--;
+        }
+        order[at] = i;
+    }
+    const double negligible = 1e-12 * size * size;
+    int m = 0;
+    double sum = 0, farthest = -INFINITY;
+    while (m < n && sum < size * size - negligible) {
+        sum += sp->part_area[order[m]];
+        farthest = fmax(farthest, sp->key_hi[order[m++]]);
+    }
+    /* (with a margin for the rounding of keys, taken at clipped corners) */
+    while (m < n && sp->key_lo[order[m]] <= farthest + 1e-12 * key_size)
+        farthest = fmax(farthest, sp->key_hi[order[m++]]);
+
+    /* Less than `negligible` is the residue of rounding, where a face's part
+     * in front cancels all of it: no fragment for it (nor for the background). */
+    double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
+    int filled = 0;
+    if (m < n) {
+        if (!seen_areas(c, sp, order, m, seen)) return 0;
+        for (int u = 0; u < m; u++) covered += seen[order[u]] > negligible ? seen[order[u]] : 0;
+        filled = covered >= size * size - negligible;
+        for (int u = m; u < n && filled; u++) seen[order[u]] = 0;
+    }
+    if (!filled) {  /* all of them, then */
+        if (!seen_areas(c, sp, order, n, seen)) return 0;
+        covered = 0;
+        for (int i = 0; i < n; i++) covered += seen[i] > negligible ? seen[i] : 0;
     }
     for (int i = 0; i < n; i++)
-        if (seen[i] > 0) add(c, cand[i], seen[i]);
+        if (seen[i] > negligible) add(c, cand[i], seen[i]);
     if (size * size - covered > negligible) add(c, -1, size * size - covered);
     return 1;
 }
