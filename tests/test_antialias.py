@@ -278,3 +278,22 @@ def test_a_fold_seen_in_perspective_is_exact(method):
     fine = render(parse_scene(d), RenderOptions(aa=8, method=method)).image
     assert np.abs(image - fine).max() < 8 / 512
     assert np.sqrt(((image - fine) ** 2).mean()) < 1e-3
+
+
+@pytest.mark.parametrize("order", [[0, 1, 2, 3], [0, 2, 1, 3]])
+def test_fragments_are_summed_per_pixel_in_any_order(order):
+    # The kernel writes a pixel's fragments one after another; the sum must
+    # not depend on that (a pixel's fragments apart are added one by one).
+    from halftone.antialias import composite
+    from halftone.kernel import FRAGMENT_DTYPE
+
+    fragments = np.zeros(4, dtype=FRAGMENT_DTYPE)
+    fragments["x"] = [1, 1, 2, 2]
+    fragments["y"] = [0, 0, 1, 1]
+    fragments["weight"] = [0.25, 0.75, 0.5, 0.5]
+    values = np.array([[1.0], [0.2], [0.4], [2.0]])
+    image = np.full((2, 3), 0.9)
+    composite(image, fragments[order], values[order])
+    assert image[0, 1] == pytest.approx(0.25 * 1.0 + 0.75 * 0.2)
+    assert image[1, 2] == 1.0            # 0.2 + 1.0, clipped
+    assert image[0, 0] == 0.9 and image[1, 1] == 0.9

@@ -18,9 +18,17 @@ def composite(image: np.ndarray, fragments: np.ndarray, values: np.ndarray) -> n
     weighted sums; ``values`` (n, c) is each fragment's polygon's value there."""
     height, width = image.shape[:2]
     flat = image.reshape(height * width, -1)
+    if not len(fragments):
+        return image
     pixels = fragments["y"].astype(np.int64) * width + fragments["x"]
     weighted = values * fragments["weight"][:, None]
-    touched = np.unique(pixels)
+    # The kernel gives each pixel's fragments one after another: sum each run.
+    starts = np.flatnonzero(np.concatenate(([True], pixels[1:] != pixels[:-1])))
+    at = pixels[starts]
+    if np.bincount(at, minlength=height * width).max() == 1:
+        flat[at] = np.clip(np.add.reduceat(weighted, starts, axis=0), 0.0, 1.0)
+        return image
+    touched = np.unique(pixels)  # a pixel's fragments apart: added one by one
     flat[touched] = 0.0
     np.add.at(flat, pixels, weighted)  # a fixed order: same bits on every run
     flat[touched] = np.clip(flat[touched], 0.0, 1.0)
