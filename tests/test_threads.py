@@ -6,21 +6,36 @@ from click.testing import CliRunner
 
 from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
-from halftone.render import (THREADS_MIN_POLYGONS, RenderOptions, automatic_threads,
+from halftone.render import (THREADS_MAX_POLYGONS_PER_PIXEL, THREADS_MIN_POLYGONS, RenderOptions,
+                             automatic_threads,
                              available_cores, render)
 from halftone.scene import parse_scene
 
 
+def kernel_polygons(stats) -> int:
+    """The polygons the subdivision got: the scene's less those left out."""
+    return stats["polygons"] - stats["polygons_dropped"] - sum(stats["polygons_culled"].values())
+
+
 def test_small_scenes_take_one_thread_and_big_ones_every_core():
-    assert automatic_threads(THREADS_MIN_POLYGONS - 1) == 1
-    assert automatic_threads(THREADS_MIN_POLYGONS) == min(64, available_cores())
+    assert automatic_threads(THREADS_MIN_POLYGONS - 1, 512 * 512) == 1
+    assert automatic_threads(THREADS_MIN_POLYGONS, 512 * 512) == min(64, available_cores())
+
+
+def test_small_pictures_of_many_polygons_take_one_thread():
+    many = int(THREADS_MAX_POLYGONS_PER_PIXEL * 160 * 120)
+    assert automatic_threads(many, 160 * 120) == 1
+    assert automatic_threads(many - 1, 160 * 120) == min(64, available_cores())
+    scene = parse_scene(mesh_1k(24, 20))   # about 450 front faces on 480 pixels
+    assert render(scene, RenderOptions()).stats["threads"] == 1
 
 
 def test_the_automatic_choice_changes_nothing_but_the_time():
     scene = parse_scene(mesh_1k(96, 80))
     auto = render(scene, RenderOptions())
     one = render(scene, RenderOptions(threads=1))
-    assert auto.stats["threads"] == automatic_threads(1000) and one.stats["threads"] == 1
+    assert auto.stats["threads"] == automatic_threads(kernel_polygons(auto.stats), 96 * 80)
+    assert one.stats["threads"] == 1
     assert np.array_equal(auto.ids, one.ids) and np.array_equal(auto.image, one.image)
     assert np.array_equal(auto.display_file.entries, one.display_file.entries)
 
@@ -29,7 +44,8 @@ def test_threads_option(tmp_path):
     path = tmp_path / "mesh.json"
     path.write_text(json.dumps(mesh_1k(48, 40)))
     runner = CliRunner()
-    for value, want in (("auto", automatic_threads(1000)), ("3", 3)):
+    front = kernel_polygons(render(parse_scene(mesh_1k(48, 40)), RenderOptions()).stats)
+    for value, want in (("auto", automatic_threads(front, 48 * 40)), ("3", 3)):
         stats = tmp_path / f"{value}.json"
         result = runner.invoke(main, ["render", str(path), "-o", str(tmp_path / "m.png"),
                                       "--threads", value, "--stats", str(stats)])

@@ -55,6 +55,11 @@ class RenderResult:
 #: Below this many polygons the subdivision takes well under a millisecond
 #: and starting threads would cost more than they share out.
 THREADS_MIN_POLYGONS = 256
+#: From this many polygons a pixel on, one thread too: each thread's tiles
+#: start from a copy of the polygon lists, which then costs more than the
+#: tiles share out (measured on the benchmark's meshes: even at 0.7 to 0.9
+#: polygons a pixel, faster from 0.4 down).
+THREADS_MAX_POLYGONS_PER_PIXEL = 0.75
 
 
 def available_cores() -> int:
@@ -65,9 +70,10 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def automatic_threads(n_polygons: int) -> int:
-    """Threads for one subdivision: one per core, but one for small scenes."""
-    if n_polygons < THREADS_MIN_POLYGONS:
+def automatic_threads(n_polygons: int, pixels: int) -> int:
+    """Threads for one subdivision of n_polygons over a picture of ``pixels``:
+    one per core, but one for small scenes and for small pictures of many polygons."""
+    if n_polygons < THREADS_MIN_POLYGONS or n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
         return 1
     return min(64, available_cores())
 
@@ -99,7 +105,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     translucent = translucent_polygons(scene, screen, options.mode)
-    threads = options.threads if options.threads is not None else automatic_threads(screen.kernel.n_polygons)
+    threads = options.threads if options.threads is not None else automatic_threads(screen.kernel.n_polygons, width * height)
     if not 1 <= threads <= 64:
         raise ValueError(f"threads must be from 1 to 64, got {threads}")
     try:
