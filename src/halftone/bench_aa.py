@@ -6,7 +6,7 @@ Usage::
         [--scenes few_large,cubes,interpenetrating,slivers,mesh_1k,mesh_10k,mesh_100k]
         [--settings 0,1,2,3,exact] [--methods edge,quad]
         [--peers zbuffer,moderngl,matplotlib] [--ref-factor 64]
-        [--repeat 3] [--budget 2] [--timeout 10]
+        [--repeat 9] [--budget 1] [--timeout 10]
         [--scale-scenes cubes,interpenetrating,slivers,mesh_1k]
         [--scale-sizes 320x240,640x480] [--out DIR]
 
@@ -688,9 +688,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--no-ref-check", dest="ref_check", action="store_false",
                     help="skip comparing the reference with one at half "
                          "the factor")
-    ap.add_argument("--budget", type=float, default=2.0,
+    ap.add_argument("--budget", type=float, default=1.0,
                     help="seconds of runs after which a setting stops "
-                         "repeating (default 2)")
+                         "repeating (default 1)")
     ap.add_argument("--timeout", type=float, default=10.0,
                     help="stop a halftone run after this many seconds "
                          "(default 10)")
@@ -788,7 +788,7 @@ def run(args) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    return bc.part_main("halftone bench aa", __doc__, add_arguments, run, argv)
+    return bc.part_main("halftone bench aa", __doc__, add_arguments, run, argv, repeat=9)
 
 
 if __name__ == "__main__":

@@ -204,14 +204,14 @@ def split_csv_arg(text: str) -> List[str]:
 
 
 def part_main(prog: str, doc: str, add_arguments: Callable, run: Callable,
-              argv: Optional[List[str]] = None) -> int:
+              argv: Optional[List[str]] = None, repeat: int = 3) -> int:
     """The command line of one bench part run on its own: its arguments, then
-    --repeat and --out, then ``run(args)``."""
+    --repeat (default ``repeat``) and --out, then ``run(args)``."""
     import argparse
 
     ap = argparse.ArgumentParser(prog=prog, description=doc.split("\n\n")[0])
     add_arguments(ap)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=repeat)
     ap.add_argument("--out", default="bench-out")
     return run(ap.parse_args(argv))
 
