@@ -470,7 +470,8 @@ static int convex_turn(const double *xy, int64_t b, int64_t e)
         if (turn != 0 && t != turn) return 0;
         turn = t;
     }
-    if (reversals(xy, b, e, 0) > 2 || reversals(xy, b, e, 1) > 2) return 0;
+    /* (three points go each way at most once) */
+    if (m > 3 && (reversals(xy, b, e, 0) > 2 || reversals(xy, b, e, 1) > 2)) return 0;
     return turn;
 }
 
@@ -527,6 +528,10 @@ static int clip_to_square(const double *xy, int64_t b, int64_t e, double x0, dou
     int m = (int)(e - b);
     memcpy(out, xy + 2 * b, (size_t)m * 2 * sizeof(double));
     const double x1 = x0 + size, y1 = y0 + size;
+    int inside = 1;  /* wholly in the square (a mesh's small faces): nothing to cut */
+    for (int i = 0; i < m && inside; i++)
+        inside = out[2 * i] >= x0 && out[2 * i] <= x1 && out[2 * i + 1] >= y0 && out[2 * i + 1] <= y1;
+    if (inside) return m;
     const double square[5][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}, {x0, y0}};
     for (int side = 0; side < 4 && m > 0; side++) {
         double *from = side % 2 ? buf : out, *to = side % 2 ? out : buf;  /* ends in out */

@@ -28,6 +28,8 @@ def test_small_pictures_of_many_polygons_take_one_thread():
     assert automatic_threads(many - 1, 160 * 120) == min(64, available_cores())
     scene = parse_scene(mesh_1k(24, 20))   # about 450 front faces on 480 pixels
     assert render(scene, RenderOptions()).stats["threads"] == 1
+    # an anti-aliased edge pixel is work enough for threads
+    assert automatic_threads(many, 160 * 120, aa="exact") == min(64, available_cores())
 
 
 def test_the_automatic_choice_changes_nothing_but_the_time():

@@ -55,10 +55,12 @@ class RenderResult:
 #: Below this many polygons the subdivision takes well under a millisecond
 #: and starting threads would cost more than they share out.
 THREADS_MIN_POLYGONS = 256
-#: From this many polygons a pixel on, one thread too: each thread's tiles
-#: start from a copy of the polygon lists, which then costs more than the
-#: tiles share out (measured on the benchmark's meshes: even at 0.7 to 0.9
-#: polygons a pixel, faster from 0.4 down).
+#: From this many polygons a pixel on, one thread too, without anti-aliasing:
+#: each thread's tiles start from a copy of the polygon lists, which then
+#: costs more than the tiles share out (measured on the benchmark's meshes:
+#: even at 0.7 to 0.9 polygons a pixel, faster from 0.4 down).  With it,
+#: each edge pixel is work enough (--aa exact 10-30% faster on two threads
+#: at 1 to 2.3 polygons a pixel).
 THREADS_MAX_POLYGONS_PER_PIXEL = 0.75
 
 
@@ -70,10 +72,13 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def automatic_threads(n_polygons: int, pixels: int) -> int:
+def automatic_threads(n_polygons: int, pixels: int, aa=0) -> int:
     """Threads for one subdivision of n_polygons over a picture of ``pixels``:
-    one per core, but one for small scenes and for small pictures of many polygons."""
-    if n_polygons < THREADS_MIN_POLYGONS or n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
+    one per core, but one for small scenes and (without anti-aliasing) for
+    small pictures of many polygons."""
+    if n_polygons < THREADS_MIN_POLYGONS:
+        return 1
+    if aa in (0, "0") and n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
         return 1
     return min(64, available_cores())
 
@@ -105,7 +110,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     translucent = translucent_polygons(scene, screen, options.mode)
-    threads = options.threads if options.threads is not None else automatic_threads(screen.kernel.n_polygons, width * height)
+    threads = options.threads if options.threads is not None else automatic_threads(screen.kernel.n_polygons, width * height, options.aa)
     if not 1 <= threads <= 64:
         raise ValueError(f"threads must be from 1 to 64, got {threads}")
     try:
@@ -132,7 +137,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         composite(image, fragments, values)
     # Kernel polygon numbers back to the scene's indices, for the map and the display file.
     lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
-    ids = lookup[kernel_ids]
+    ids = np.take(lookup, kernel_ids.astype(np.intp))  # -1 takes the last
     scene_entries = entries.copy()
     scene_entries[:, 4] = lookup[entries[:, 4]]
     scene_segments = segments.copy()

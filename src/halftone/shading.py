@@ -117,7 +117,7 @@ def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, en
     for r0 in range(0, height, band_rows):
         r1 = min(height, r0 + band_rows)
         rows = kernel_ids[r0:r1]
-        ids = rows.ravel()
+        ids = rows.ravel().astype(np.intp)  # take() is twice as fast with native indices
         out = image[r0 * width:r1 * width]
         runs += (r1 - r0) + int(np.count_nonzero(rows[:, 1:] != rows[:, :-1]))
         np.take(model.table, ids, axis=0, out=out)     # -1, the background, is the table's last row
@@ -188,7 +188,8 @@ def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarr
 def _flat(scene, screen, kernel_ids, channels, info) -> np.ndarray:
     """`flat` mode: every polygon exactly its colour, no lighting (the error benchmark's)."""
     info.update({"lighting": False})
-    return np.take(_flat_table(scene, screen, channels), kernel_ids.ravel(), axis=0)
+    # (native indices: take() is twice as fast with them)
+    return np.take(_flat_table(scene, screen, channels), kernel_ids.ravel().astype(np.intp), axis=0)
 
 
 def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polygons: np.ndarray,
