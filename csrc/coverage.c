@@ -509,9 +509,13 @@ static int clip_line(const double *in, int m, double *out,
             k++;
         }
         if ((dp >= 0) != (dq >= 0)) {
-            const double t = dp / (dp - dq);
-            out[2 * k] = p[0] + t * (q[0] - p[0]);
-            out[2 * k + 1] = p[1] + t * (q[1] - p[1]);
+            /* From the end nearer the line: from the far one, t close to 1
+             * would cancel away the digits of a vertex far off. */
+            const double *a = fabs(dp) <= fabs(dq) ? p : q, *b = a == p ? q : p;
+            const double da = a == p ? dp : dq, db = a == p ? dq : dp;
+            const double t = da / (da - db);
+            out[2 * k] = a[0] + t * (b[0] - a[0]);
+            out[2 * k + 1] = a[1] + t * (b[1] - a[1]);
             k++;
         }
     }
@@ -845,6 +849,19 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
     return 1;
 }
 
+/* Do the exact shares found add up to the pixel, each in [0, 1]?  To
+ * within 1e-6: far below what samples would be off by. */
+static int areas_add_up(const ht__coverage *c)
+{
+    double sum = 0;
+    for (int i = 0; i < c->n_acc; i++) {
+        const double a = c->acc_area[i];
+        if (!(a >= -1e-6 && a <= 1 + 1e-6)) return 0;  /* and not NaN */
+        sum += a;
+    }
+    return fabs(sum - 1) <= 1e-6;
+}
+
 int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
                        const int32_t *cand, const uint8_t *surrounds, int n)
 {
@@ -860,6 +877,16 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
         return 0;
     }
     sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+    if (c->aa == HT_AA_EXACT && !areas_add_up(c)) {
+        /* Rounding gone wrong (vertices 1e200 pixels off, whose products
+         * overflow): the pixel sampled 16 x 16 instead, whose shares add up
+         * to it by construction. */
+        c->n_acc = 0;
+        c->aa = HT_AA_EXACT_FALLBACK;
+        sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+        c->aa = HT_AA_EXACT;
+        return 0;
+    }
     return c->fallbacks == 0;  /* 0: exact had to sample somewhere */
 }
 

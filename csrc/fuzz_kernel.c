@@ -95,6 +95,35 @@ static void fail(const char *what)
     abort();
 }
 
+/* An anti-aliased pixel's fragments: one run of them per pixel, inside the
+ * picture, of polygons that exist (or -1), with positive weights that add
+ * up to the pixel's whole area, 1 (exact areas or samples alike; with
+ * vertices far off, to within rounding). */
+static void check_fragments(const ht_display_file *d, int32_t width, int32_t height, int64_t n_polygons)
+{
+    static uint8_t seen[MAX_SIDE * MAX_SIDE];
+    memset(seen, 0, sizeof seen);
+    for (int64_t i = 0; i < d->n_fragments;) {
+        const ht_fragment *f = &d->fragments[i];
+        if (f->x < 0 || f->x >= width || f->y < 0 || f->y >= height)
+            fail("a fragment outside the picture");
+        uint8_t *was = &seen[(size_t)f->y * MAX_SIDE + (size_t)f->x];
+        if (*was) fail("a pixel's fragments not in one run");
+        *was = 1;
+        double sum = 0;
+        int64_t j = i;
+        for (; j < d->n_fragments && d->fragments[j].x == f->x && d->fragments[j].y == f->y; j++) {
+            const ht_fragment *g = &d->fragments[j];
+            /* (rounding's share, with vertices up to 1e300 pixels off: 1e-6) */
+            if (!(g->weight > 0 && g->weight <= 1 + 1e-6)) fail("a fragment's weight not in (0, 1]");
+            if (g->polygon < -1 || g->polygon >= n_polygons) fail("a fragment of no polygon");
+            sum += g->weight;
+        }
+        if (!(fabs(sum - 1) <= 1e-6)) fail("an anti-aliased pixel's fragments do not add up to 1");
+        i = j;
+    }
+}
+
 /* Scan a display file the kernel wrote and check the ids it gives. */
 static void scan_and_check(const ht_display_file *d, int32_t width, int32_t height, int64_t n_polygons)
 {
@@ -371,6 +400,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 || out.n_fragments < 0 || out.n_fragments > fragments)
                 fail("ht_subdivide: counts beyond the capacities");
             scan_and_check(&out, options.width, options.height, n);
+            check_fragments(&out, options.width, options.height, n);
         }
         free(out.entries);
         free(out.segments);

@@ -3,6 +3,7 @@
 #define HALFTONE_INTERNAL_H
 
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
 
 #include "halftone.h"
@@ -72,6 +73,12 @@ int ht__winding(const double *xy, int64_t begin, int64_t end, double px, double 
 
 /* Bounding box (x_min, y_min, x_max, y_max) of xy[begin..end). */
 void ht__bbox(const double *xy, int64_t begin, int64_t end, double *bbox);
+
+/* Start a thread of the kernel's with a stack of its own size (memory.c):
+ * the exact areas keep some 80 KB on the stack below the subdivision's
+ * recursion, more than some systems give a thread by default (musl: 128
+ * KiB).  0 on success, as pthread_create. */
+int ht__start_thread(pthread_t *id, void *(*run)(void *), void *arg);
 
 /* Anti-aliasing of one complex pixel (coverage.c). */
 #define HT_AA_EXACT_FALLBACK 4       /* 16 x 16 samples where exact has no room */

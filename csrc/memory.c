@@ -1,10 +1,12 @@
-/* memory.c - advice to the system on memory the kernel is handed. */
+/* memory.c - what the kernel asks of the system's memory: advice on the
+ * arrays it is handed, and its threads' stacks. */
 #define _DEFAULT_SOURCE  /* madvise and its advice, outside strict C99 */
 
 #include <stdint.h>
 #include <unistd.h>
 
 #include "halftone.h"
+#include "internal.h"
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -23,4 +25,19 @@ void ht_advise_sparse(void *p, size_t bytes)
     (void)p;
     (void)bytes;
 #endif
+}
+
+/* Room for the deepest path (the recursion of the subdivision, then an
+ * anti-aliased pixel's exact areas) many times over; only what is used is
+ * ever paged in. */
+#define HT_THREAD_STACK ((size_t)4 << 20)
+
+int ht__start_thread(pthread_t *id, void *(*run)(void *), void *arg)
+{
+    pthread_attr_t attr;
+    if (pthread_attr_init(&attr) != 0) return pthread_create(id, NULL, run, arg);
+    (void)pthread_attr_setstacksize(&attr, HT_THREAD_STACK);  /* else the default */
+    const int status = pthread_create(id, &attr, run, arg);
+    pthread_attr_destroy(&attr);
+    return status;
 }

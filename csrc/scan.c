@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "halftone.h"
+#include "internal.h"
 
 /* As the paper's scanner does, the display file is first sorted so that its
  * records are met in the order the raster sweeps the screen (top to bottom,
@@ -247,7 +248,7 @@ int ht_scan(const ht_display_file *d, int32_t width, int32_t height, int32_t thr
     pthread_t tids[64];
     int started[64] = {0};
     for (int32_t i = 1; i < n_bands; i++)
-        started[i] = pthread_create(&tids[i], NULL, sweep, &bands[i]) == 0;
+        started[i] = ht__start_thread(&tids[i], sweep, &bands[i]) == 0;
     sweep(&bands[0]);
     for (int32_t i = 1; i < n_bands; i++) {
         if (started[i]) pthread_join(tids[i], NULL);

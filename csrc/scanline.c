@@ -783,7 +783,7 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     for (int i = 0; i < threads; i++) {
         workers[i].w = &w;
         workers[i].scratch = w.scratch + (size_t)i * per;
-        if (i > 0 && pthread_create(&ids[i], NULL, band_thread, &workers[i]) == 0) started++;
+        if (i > 0 && ht__start_thread(&ids[i], band_thread, &workers[i]) == 0) started++;
         else if (i > 0) break;
     }
     band_thread(&workers[0]);

@@ -177,10 +177,15 @@ static int8_t triangle_turn(const double *xy, const int64_t *offsets, int64_t k)
  * (nx, ny): the corners farthest from the edge on either side, whose
  * winding numbers tell when the triangle's turn does not.  Returns the edge
  * tests spent. */
-static inline int corner_insides(const subdivision *s, int32_t k, double px, double py,
+static inline int outside_square(double x, double y, double cx, double cy, double h)
+{
+    return x < cx - h || x > cx + h || y < cy - h || y > cy + h;
+}
+
+static inline int corner_insides(const subdivision *s, int32_t k, int spans, double px, double py,
                                  double nx, double ny, int *pos_in, int *neg_in)
 {
-    if (s->orient[k]) {
+    if (s->orient[k] && spans) {
         *pos_in = s->orient[k] > 0;
         *neg_in = !*pos_in;
         return 0;
@@ -248,7 +253,12 @@ static void tag_one_edge(subdivision *s, int32_t k, int64_t e, int level,
     }
     if (!(best_pos > 0 && best_neg < 0)) return;
     int w_pos, w_neg;
-    s->stats->edge_tests += corner_insides(s, k, px, py, nx, ny, &w_pos, &w_neg);
+    /* the turn tells only if the edge runs right across the (grown) square:
+     * an end point on its boundary means the next edge met it too, though
+     * rounding said not */
+    const double hg = h + HT_SQUARE_MARGIN;
+    const int spans = outside_square(ax, ay, cx, cy, hg) && outside_square(s->xy[2 * e], s->xy[2 * e + 1], cx, cy, hg);
+    s->stats->edge_tests += corner_insides(s, k, spans, px, py, nx, ny, &w_pos, &w_neg);
     if (w_pos == w_neg) return;
     s->tag_level[k] = level;
     s->tag_edge[k] = e;
@@ -608,6 +618,8 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
     int32_t partial[MAX_SET];
     int n_partial = 0;
     if (p_seen - p_lo > MAX_SET) return 0;
+    const int spans = k0 >= 0 && outside_square(ax, ay, cx, cy, h + HT_SQUARE_MARGIN)
+                      && outside_square(bx, by, cx, cy, h + HT_SQUARE_MARGIN);
     if (k0 >= 0) {
         for (int64_t i = p_lo; i < p_seen; i++) {
             const int32_t k = s->list[i].k;
@@ -626,7 +638,7 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
             }
             if (n_pos >= MAX_SET || n_neg >= MAX_SET) return 0;
             int pos_in, neg_in;
-            if (s->orient[k]) {
+            if (s->orient[k] && spans) {
                 /* k's inside is on its edge's positive side; that is the
                  * line's positive side if k runs the edge the same way */
                 pos_in = (s->orient[k] > 0) == same_way;
@@ -1292,7 +1304,7 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     for (int i = 0; i < threads; i++) {
         workers[i].t = t;
         workers[i].scratch = t->thread_scratch + (size_t)i * t->per_thread;
-        if (i > 0 && pthread_create(&ids[i], NULL, work, &workers[i]) == 0) started++;
+        if (i > 0 && ht__start_thread(&ids[i], work, &workers[i]) == 0) started++;
         else if (i > 0) break;  /* fewer threads than asked: the rest still run */
     }
     work(&workers[0]);

@@ -113,3 +113,20 @@ def test_bad_arrays_are_refused():
         kernel.subdivide(bad_offsets, 8, 8)
     with pytest.raises(ValueError):
         kernel.subdivide(p, 0, 8)
+
+
+@pytest.mark.parametrize("tags", [True, False])
+@pytest.mark.parametrize("method", ["quad", "edge"])
+def test_a_triangle_touching_a_square_at_a_corner_alone_is_not_inside_it(method, tags):
+    # A vertex exactly on the corner of square (0, 0, 4) grown by the margin
+    # (2 + 1.5 + 1e-6), the next edge leaving at a grazing slope: rounding
+    # counts one edge meeting the square, though the triangle only touches
+    # it.  Its turn must not then say that a side of that edge is inside.
+    tri = [(13.500001000000001, 13.500001000000001), (3.500001, 3.500001),
+           (8.500001000000001, -1.4999989999999999)]
+    p = polygons([tri])
+    truth = np.array([[0 if kernel.winding(p, 0, x + 0.5, y + 0.5) else -1 for x in range(64)]
+                      for y in range(64)])
+    sub = kernel.subdivide(p, 64, 64, method=method, devices=kernel.Devices(one_edge_tags=tags))
+    ids = kernel.scan(sub.entries, 64, 64, sub.segments if method == "edge" else None)
+    assert np.argwhere(ids != truth).tolist() == []
