@@ -1,7 +1,14 @@
 """halftone: shaded pictures of planar polygons by Warnock's area subdivision (1969)."""
-from importlib.metadata import PackageNotFoundError, version
 
-try:
-    __version__ = version("halftone")
-except PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0+unknown"
+
+def __getattr__(name: str):
+    # __version__ on demand: importlib.metadata costs some 40 ms of every
+    # command's start, and a batch script starts one command per scene.
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("halftone")
+        except PackageNotFoundError:  # running from a source tree that was never installed
+            return "0+unknown"
+    raise AttributeError(f"module 'halftone' has no attribute {name!r}")

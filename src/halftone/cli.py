@@ -11,7 +11,6 @@ import sys
 
 import click
 
-from halftone import __version__
 from halftone.render import DEFAULT_METHOD, RenderOptions
 
 EXIT_BAD_INPUT = 2
@@ -50,8 +49,20 @@ def _aa_option(value: str):
     return value if value == "exact" else int(value)
 
 
+def _print_version(ctx: click.Context, param, value) -> None:
+    """--version, as click's own option prints it, with the version looked up
+    only when asked (see halftone.__getattr__)."""
+    if not value or ctx.resilient_parsing:
+        return
+    import halftone
+
+    click.echo(f"halftone, version {halftone.__version__}")
+    ctx.exit()
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, "--version", prog_name="halftone")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_print_version,
+              help="Show the version and exit.")
 def main():
     """halftone: shaded pictures of planar polygons in 3-space, hidden surfaces
     removed by Warnock's area subdivision (1969).
