@@ -15,14 +15,15 @@
  *   sample centres span and emitted whole when simple; a square of one
  *   sample takes the polygon nearest at its centre.  Each square adds its
  *   area to what it shows.
- * - exact: the pixel is cut into vertical slabs at every x where something
- *   changes (a vertex, two edges crossing, an edge meeting the line where two
- *   polygons interpenetrate, any of these meeting the pixel's top or bottom);
- *   within a slab no two lines cross, so between two neighbouring lines one
- *   polygon is seen, and that trapezoid's area is its width times its height
- *   at the slab's middle.  This is the exact visible area of each polygon in
- *   the pixel (Catmull 1978 gets it by clipping polygons against each other
- *   in depth order; slabs do the same for interpenetrating ones too). */
+ * - exact: where the pixel's faces are convex and no two cut through each
+ *   other in it, Catmull's (1978) clipping of faces against each other in
+ *   depth order (areas_that_add); else the pixel is cut into vertical slabs
+ *   at every x where something changes (a vertex, two edges crossing, an
+ *   edge meeting the line where two polygons interpenetrate, any of these
+ *   meeting the pixel's top or bottom); within a slab no two lines cross, so
+ *   between two neighbouring lines one polygon is seen, and that trapezoid's
+ *   area is its width times its height at the slab's middle.  Both give the
+ *   exact visible area of each polygon in the pixel, to rounding. */
 
 static int max_levels(int aa)
 {
@@ -415,16 +416,16 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
     return 1;
 }
 
-/* --- Exact, where the areas simply add ------------------------------------
+/* --- Exact, by clipping convex faces ---------------------------------------
  * A mesh seen from one side puts in most of its pixels a few faces that meet
- * edge to edge and overlap nowhere.  Then each is seen in all of its part of
- * the pixel, and its exact share is the area of its outline clipped to the
- * pixel; what they leave is background, or the one surrounder behind them
- * all.  Checking that is cheap next to the slabs: faces convex, every two
- * separated by the line of an edge of one of them (tested with orientations
- * taken from the edge's own end points, so that two faces sharing an edge
- * are told apart exactly), and the surrounder behind each at the pixel's
- * corners. */
+ * edge to edge and overlap nowhere, and at its folds a few more behind them.
+ * Then each face is seen in its outline clipped to the pixel, less the parts
+ * of the faces in front of it, and what they leave is background.  Checking
+ * that is cheap next to the slabs: faces convex; two that overlap told apart
+ * by the line of an edge of one of them (orientations taken from the edge's
+ * own end points, so that two faces sharing an edge are told apart exactly);
+ * and of two that do overlap, one in front of the other all over their
+ * common part (areas_that_add). */
 
 enum { SIMPLE_MAX_CANDIDATES = 48, SIMPLE_MAX_VERTICES = 12 };
 
