@@ -1284,14 +1284,21 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
                      ht_display_file *out, ht_stats *stats)
 {
     int64_t offset = t->reserve, fragment_offset = 0;
-    const int64_t pixels = (int64_t)t->proto->width * t->proto->height;
+    /* Fragments: each job a share of the room by its pixels and the
+     * polygons it inherits.  A tile along a mesh's silhouette holds a few
+     * fragments for each small face there, more than its pixels' share, and
+     * a job that runs out of room has the whole subdivision run again with
+     * more (kernel.subdivide). */
+    int64_t weights = 0;
+    for (int64_t i = 0; i < t->n_jobs; i++) weights += t->jobs[i].capacity + t->jobs[i].n_items;
     for (int64_t i = 0; i < t->n_jobs; i++) {
         job *j = &t->jobs[i];
         j->offset = offset;
         offset += j->capacity;
-        /* fragments: each job a share of the room as large as its share of pixels */
         j->fragment_offset = fragment_offset;
-        j->fragment_capacity = out->fragments ? out->fragments_capacity * j->capacity / pixels : 0;
+        j->fragment_capacity = out->fragments && weights > 0
+            ? (int64_t)((double)out->fragments_capacity * (double)(j->capacity + j->n_items) / (double)weights)
+            : 0;
         fragment_offset += j->fragment_capacity;
     }
     if (offset > out->entries_capacity || (out->segments && offset > out->segments_capacity))

@@ -297,3 +297,32 @@ def test_fragments_are_summed_per_pixel_in_any_order(order):
     assert image[0, 1] == pytest.approx(0.25 * 1.0 + 0.75 * 0.2)
     assert image[1, 2] == 1.0            # 0.2 + 1.0, clipped
     assert image[0, 0] == 0.9 and image[1, 1] == 0.9
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_more_fragments_than_the_first_room_are_kept(threads):
+    # A fan of 120 thin triangles across a 16 x 16 picture: each is seen in
+    # some 16 pixels, more fragments than the first room the kernel is given
+    # (4 for each pixel and polygon), so it runs again with more.
+    from halftone import kernel
+
+    angles = np.linspace(0.0, np.pi / 2, 121)
+    polys = [{"vertices": [[-4.0, -4.0, 0.0],
+                           [float(-4 + 30 * np.cos(a0)), float(-4 + 30 * np.sin(a0)), 0.0],
+                           [float(-4 + 30 * np.cos(a1)), float(-4 + 30 * np.sin(a1)), 0.0]],
+              "color": float(k % 7) / 7}
+             for k, (a0, a1) in enumerate(zip(angles[:-1], angles[1:]))]
+    d = flat(polys, width=16, height=16)
+    d["camera"] = {"projection": "orthographic", "scale": 8}
+    result = render(parse_scene(d), RenderOptions(aa="exact", threads=threads))
+    fragments = result.display_file.fragments
+    capacity = 16 * 16 + (0 if threads == 1 else 2 * sum(4 ** level for level in range(2)))
+    assert len(fragments) > 4 * (capacity + 120)
+    pixels = fragments["y"].astype(np.int64) * 16 + fragments["x"]
+    sums = np.bincount(pixels, weights=fragments["weight"], minlength=256)
+    assert np.allclose(sums[np.unique(pixels)], 1.0, atol=1e-9)
+    # the same picture as with room enough from the start: one thread, which
+    # has all of it, against the threads' shares
+    if threads > 1:
+        one = render(parse_scene(d), RenderOptions(aa="exact", threads=1))
+        assert np.array_equal(one.image, result.image)

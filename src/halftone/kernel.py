@@ -194,8 +194,10 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     capacity = lib.ht_display_file_capacity(options)
     entries = sparse_empty((capacity, 5), np.int32)
     segments = sparse_empty(capacity if method == "edge" else 0, SEGMENT_DTYPE)
-    # Fragments: a few per anti-aliased pixel; on overflow, again with more room.
-    fragments = sparse_empty(4 * capacity if options.aa else 0, FRAGMENT_DTYPE)
+    # Fragments: a few per anti-aliased pixel, and a few per polygon where
+    # polygons are smaller than pixels (each is seen in the few it touches);
+    # on overflow, again with more room.
+    fragments = sparse_empty(4 * (capacity + polygons.n_polygons) if options.aa else 0, FRAGMENT_DTYPE)
     layer_counts = sparse_empty(capacity if translucent is not None else 0, np.int32)
     layers = sparse_empty(4 * capacity if translucent is not None else 0, np.int32)
     while True:
