@@ -126,3 +126,14 @@ def test_fast_and_slow_vertex_paths_agree():
     polys.append({"vertices": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]})
     s2 = parse_scene(json.loads(json.dumps({"polygons": polys})))
     assert (s2.vertices[:150] == expect).all() and s2.offsets[-1] == 154
+
+
+def test_a_numpy_number_is_named_as_such():
+    # parse_scene takes what JSON decodes to; a numpy float is not that, and
+    # the message must not call it out of range.
+    import numpy as np
+
+    data = {"polygons": [{"vertices": [[0, 0, 0], [1, 0, np.float64(0.5)], [0, 1, 0]]}]}
+    with pytest.raises(SceneError) as e:
+        parse_scene(data)
+    assert "polygons[0].vertices[1]" in str(e.value) and "float64, not a JSON number" in str(e.value)

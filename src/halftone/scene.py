@@ -259,6 +259,8 @@ def _kind(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):
+        if type(value) not in (int, float):  # numpy's scalars, say: not what JSON decodes to
+            return f"a {type(value).__name__}, not a JSON number"
         return repr(value) if _is_number(value) else "a number out of range"
     if isinstance(value, str):
         return f"the string {json.dumps(value)[:40]}"
