@@ -381,17 +381,11 @@ _QUICK = {
 }
 
 
-#: Repeats per measurement, best kept.  The aa part's settings mostly take
-#: a few milliseconds, where the best of three is still the machine's noise;
-#: its --budget stops the slow ones sooner.
-REPEATS = {"core": 3, "methods": 3, "aa": 9}
-
-
 def _common(ap: argparse.ArgumentParser, repeat=None) -> None:
     ap.add_argument("--repeat", type=int, default=repeat,
                     help="repeats per measurement, best is kept (default "
                          + (f"{repeat})" if repeat else "each part's own: "
-                            + ", ".join(f"{k} {v}" for k, v in REPEATS.items()) + ")"))
+                            + ", ".join(f"{k} {v}" for k, v in bc.REPEATS.items()) + ")"))
     ap.add_argument("--out", default="bench-out",
                     help="directory for the tables, CSV files and plots "
                          "(default bench-out/)")
@@ -409,15 +403,15 @@ def _parsers():
     sub = top.add_subparsers(dest="part", metavar="PART")
     p = sub.add_parser("core", help="the renderer against a numpy z-buffer")
     add_core_arguments(p)
-    _common(p, REPEATS["core"])
+    _common(p, bc.REPEATS["core"])
     p = sub.add_parser("methods", help="the three decision procedures and "
                                        "the inherited-information devices")
     bench_methods.add_arguments(p)
-    _common(p, REPEATS["methods"])
+    _common(p, bc.REPEATS["methods"])
     p = sub.add_parser("aa", help="run time against error: --aa and "
                                   "outside renderers")
     bench_aa.add_arguments(p)
-    _common(p, REPEATS["aa"])
+    _common(p, bc.REPEATS["aa"])
     p = sub.add_parser("all", help="core, methods and aa in turn (default)")
     _common(p)
     p.add_argument("--quick", action="store_true",

@@ -788,7 +788,7 @@ def run(args) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    return bc.part_main("halftone bench aa", __doc__, add_arguments, run, argv, repeat=9)
+    return bc.part_main("halftone bench aa", __doc__, add_arguments, run, argv, repeat=bc.REPEATS["aa"])
 
 
 if __name__ == "__main__":

@@ -203,6 +203,12 @@ def split_csv_arg(text: str) -> List[str]:
     return [s.strip() for s in text.split(",") if s.strip()]
 
 
+#: Repeats per measurement of each part, the best kept.  The aa part's
+#: settings mostly take a few milliseconds, where the best of three is still
+#: the machine's noise; its --budget stops the slow ones sooner.
+REPEATS = {"core": 3, "methods": 3, "aa": 9}
+
+
 def part_main(prog: str, doc: str, add_arguments: Callable, run: Callable,
               argv: Optional[List[str]] = None, repeat: int = 3) -> int:
     """The command line of one bench part run on its own: its arguments, then

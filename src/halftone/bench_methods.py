@@ -486,7 +486,8 @@ def run(args) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    return bc.part_main("halftone bench methods", __doc__, add_arguments, run, argv)
+    return bc.part_main("halftone bench methods", __doc__, add_arguments, run, argv,
+                        repeat=bc.REPEATS["methods"])
 
 
 if __name__ == "__main__":
