@@ -157,9 +157,9 @@ static inline int64_t edge_start(const subdivision *s, int32_t k, int64_t end_ve
  * side (the side function of segment_meets and tag_one_edge), -1 the
  * negative, 0 not known this way (not a triangle, or one so thin that the
  * sign of its area might be rounding).  Where one edge alone of a simple
- * polygon meets a square, that edge cuts the square in two and no other
- * edge enters it, so one part is wholly inside: the side this gives, with
- * no winding numbers at the corners. */
+ * polygon meets a square and runs right across it, that edge cuts the
+ * square in two and no other edge enters it, so one part is wholly inside:
+ * the side this gives, with no winding numbers at the corners. */
 static int8_t triangle_turn(const double *xy, const int64_t *offsets, int64_t k)
 {
     const int64_t b = offsets[k];
@@ -172,16 +172,17 @@ static int8_t triangle_turn(const double *xy, const int64_t *offsets, int64_t k)
     return cross > 0 ? 1 : -1;
 }
 
-/* Where one edge alone of polygon k meets the square: are the parts of the
- * square on the edge's positive and negative sides inside k?  (px, py),
- * (nx, ny): the corners farthest from the edge on either side, whose
- * winding numbers tell when the triangle's turn does not.  Returns the edge
- * tests spent. */
 static inline int outside_square(double x, double y, double cx, double cy, double h)
 {
     return x < cx - h || x > cx + h || y < cy - h || y > cy + h;
 }
 
+/* Where one edge alone of polygon k meets the square: are the parts of the
+ * square on the edge's positive and negative sides inside k?  `spans`: the
+ * edge's end points are both outside the (grown) square, so that it runs
+ * right across it and the triangle's turn may tell; else the winding numbers
+ * at (px, py), (nx, ny), the corners farthest from the edge on either side.
+ * Returns the edge tests spent. */
 static inline int corner_insides(const subdivision *s, int32_t k, int spans, double px, double py,
                                  double nx, double ny, int *pos_in, int *neg_in)
 {
@@ -257,7 +258,8 @@ static void tag_one_edge(subdivision *s, int32_t k, int64_t e, int level,
      * an end point on its boundary means the next edge met it too, though
      * rounding said not */
     const double hg = h + HT_SQUARE_MARGIN;
-    const int spans = outside_square(ax, ay, cx, cy, hg) && outside_square(s->xy[2 * e], s->xy[2 * e + 1], cx, cy, hg);
+    const int spans = outside_square(ax, ay, cx, cy, hg)
+                   && outside_square(s->xy[2 * e], s->xy[2 * e + 1], cx, cy, hg);
     s->stats->edge_tests += corner_insides(s, k, spans, px, py, nx, ny, &w_pos, &w_neg);
     if (w_pos == w_neg) return;
     s->tag_level[k] = level;
