@@ -626,11 +626,12 @@ static double area_outside(const double *v, int m, const double *xy, const int64
 /* +1 if polygon i is in front of polygon j all over the convex region
  * v[0 .. m), -1 if j is, 0 if their planes cross inside it.  The planes'
  * difference is linear, so its signs at the corners tell.  A corner where
- * the difference is a billionth of its largest in the region counts for
- * neither: there the two meet (a vertex they share, each plane fitted to
- * its own vertices), and the part of the region where the order might
- * differ from the one found is a few billionths of it at most.  Where it is that small at every corner, the
- * exact signs, ties to the lower number, as everywhere else. */
+ * the difference is at most a billionth of its largest in the region
+ * counts for neither: there the two meet (a vertex they share, each plane
+ * fitted to its own vertices), and the part of the region where the order
+ * might differ from the one found is a few billionths of it at most.  Where
+ * it is that small at every corner, the exact signs decide, ties going to
+ * the lower number, as everywhere else. */
 static int depth_order(const ht__coverage *c, int32_t i, int32_t j, const double *v, int m)
 {
     double d[2 * CLIP_ROOM], largest = 0;
