@@ -247,4 +247,12 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
  * nothing where the system has no such advice (memory.c). */
 void ht_advise_sparse(void *p, size_t bytes);
 
+/* Have the C library keep memory that is freed for the next allocation
+ * rather than hand it back to the system at once: blocks under
+ * mmap_threshold bytes come from its heap, and up to trim_threshold bytes
+ * of free heap are kept.  Each render allocates its arrays afresh; handed
+ * back and asked for again, their every 4 KiB page is zeroed anew by a
+ * page fault (memory.c).  Returns 1 where it took effect (glibc), else 0. */
+int ht_keep_freed_memory(size_t mmap_threshold, size_t trim_threshold);
+
 #endif

@@ -2,6 +2,7 @@
  * arrays it is handed, and its threads' stacks. */
 #define _DEFAULT_SOURCE  /* madvise and its advice, outside strict C99 */
 
+#include <limits.h>
 #include <stdint.h>
 #include <unistd.h>
 
@@ -10,6 +11,9 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#endif
+#if defined(__GLIBC__)
+#include <malloc.h>
 #endif
 
 void ht_advise_sparse(void *p, size_t bytes)
@@ -24,6 +28,22 @@ void ht_advise_sparse(void *p, size_t bytes)
 #else
     (void)p;
     (void)bytes;
+#endif
+}
+
+int ht_keep_freed_memory(size_t mmap_threshold, size_t trim_threshold)
+{
+#if defined(__GLIBC__) && defined(M_MMAP_THRESHOLD) && defined(M_TRIM_THRESHOLD)
+    /* glibc hands back the top of its heap once 128 KiB of it is free and
+     * maps larger blocks on their own, both adjusted as it goes; setting
+     * either fixes both, so both are set. */
+    if (mmap_threshold > INT_MAX || trim_threshold > INT_MAX) return 0;
+    return mallopt(M_MMAP_THRESHOLD, (int)mmap_threshold) == 1
+        && mallopt(M_TRIM_THRESHOLD, (int)trim_threshold) == 1;
+#else
+    (void)mmap_threshold;
+    (void)trim_threshold;
+    return 0;
 #endif
 }
 

@@ -106,3 +106,41 @@ def test_sparse_output_gets_ordinary_pages():
     if _huge_kib(plain) == 0:
         pytest.skip("numpy's large arrays get no huge pages here: nothing to compare")
     assert _huge_kib(sparse) == 0
+
+
+_FAULTS_CHILD = """
+import resource, sys
+import numpy as np
+from halftone.kernel import keep_freed_memory
+if sys.argv[1] == "keep" and not keep_freed_memory():
+    print("unsupported")
+    sys.exit()
+def render_like():  # a few arrays of 1 MiB held at once, written, then all freed
+    arrays = [np.ones(1 << 17) for _ in range(4)]
+    del arrays
+for _ in range(3):
+    render_like()
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(20):
+    render_like()
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+
+
+def test_kept_memory_is_not_paged_in_again():
+    """A process that keeps what it frees (as the command line does) writes
+    fresh arrays into pages it already has; one that does not has them
+    zeroed anew, 256 page faults a MiB."""
+    import subprocess
+    import sys
+
+    def faults(how):
+        out = subprocess.run([sys.executable, "-c", _FAULTS_CHILD, how], capture_output=True,
+                             text=True, check=True).stdout.strip()
+        if out == "unsupported":
+            pytest.skip("this C library has no such setting (glibc's mallopt)")
+        return int(out)
+
+    kept = faults("keep")
+    assert faults("default") >= 20 * 512  # at least half of the 4 MiB each time
+    assert kept <= 20 * 10

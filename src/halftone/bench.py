@@ -458,6 +458,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         else:
             argv = ["all"] + argv
     args = top.parse_args(argv)
+    bc.as_the_command_line_runs()
     if args.part != "all":
         return run_part(args.part, args, sub.choices[args.part].error)
     parts = bc.split_csv_arg(args.parts)

@@ -108,6 +108,7 @@ def _aa_value(text):
 def _worker_main(conn, scene_dict):       # pragma: no cover (subprocess)
     from .render import RenderOptions, render
     from .scene import parse_scene
+    bc.as_the_command_line_runs()  # a spawned process: nothing of its parent's is set
     try:
         scene = parse_scene(scene_dict, source="<bench aa>")
         del scene_dict

@@ -209,6 +209,15 @@ def split_csv_arg(text: str) -> List[str]:
 REPEATS = {"core": 3, "methods": 3, "aa": 9}
 
 
+def as_the_command_line_runs() -> None:
+    """Set up this process's memory as ``halftone`` does at its start
+    (kernel.keep_freed_memory), so that a benchmark's renders, halftone's and
+    the outside renderers' alike, run as they would from the command line."""
+    from halftone.kernel import keep_freed_memory
+
+    keep_freed_memory()
+
+
 def part_main(prog: str, doc: str, add_arguments: Callable, run: Callable,
               argv: Optional[List[str]] = None, repeat: int = 3) -> int:
     """The command line of one bench part run on its own: its arguments, then
@@ -219,5 +228,7 @@ def part_main(prog: str, doc: str, add_arguments: Callable, run: Callable,
     add_arguments(ap)
     ap.add_argument("--repeat", type=int, default=repeat)
     ap.add_argument("--out", default="bench-out")
-    return run(ap.parse_args(argv))
+    args = ap.parse_args(argv)
+    as_the_command_line_runs()
+    return run(args)
 

@@ -75,6 +75,9 @@ def main():
       halftone render scenes/*.json -o out/ --keep-going
       halftone compare golden/ out/ --tolerance 1 --diff diffs/
     """
+    from halftone.kernel import keep_freed_memory
+
+    keep_freed_memory()  # renders reuse what the last one freed (kernel.keep_freed_memory)
 
 
 @main.command("render")

@@ -36,6 +36,33 @@ def sparse_empty(shape, dtype) -> np.ndarray:
     return a
 
 
+#: What a process that renders keeps of the memory it frees: blocks under
+#: MMAP_THRESHOLD bytes come from the C library's heap, and up to
+#: TRIM_THRESHOLD bytes of free heap are kept.  Larger blocks (a big
+#: picture's arrays) are still mapped and handed back whole: kept on the
+#: heap, the holes they leave raised a 512x512 render's resident peak above
+#: what it allocated (tests/test_memory.py); small pictures gain as much.
+MMAP_THRESHOLD = 4 << 20
+TRIM_THRESHOLD = 16 << 20
+
+
+def keep_freed_memory() -> bool:
+    """Have this process keep the memory it frees for its next allocations;
+    True where that took effect (glibc).
+
+    A render allocates its arrays afresh: its picture, display file and
+    scratch.  glibc by default hands the top of its heap back to the system
+    once 128 KiB of it is free, and maps each larger block on its own and
+    unmaps it when freed; asked for again, every 4 KiB page of it is zeroed
+    anew by a page fault.  A 160x120 render of 24 polygons took 170 page
+    faults, a quarter of its time; kept, about two.  The price is resident
+    memory: up to TRIM_THRESHOLD bytes of freed heap stay with the process.
+    The command line calls this at its start; a program that renders many
+    pictures through the Python API can call it too.
+    """
+    return bool(lib.ht_keep_freed_memory(MMAP_THRESHOLD, TRIM_THRESHOLD))
+
+
 def _check(function: str, status: int) -> None:
     if status != lib.HT_OK:
         reason = ffi.string(lib.ht_strerror(status)).decode()

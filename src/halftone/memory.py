@@ -87,9 +87,11 @@ def peak_memory_bytes(scene_dict: dict, options=None) -> int:
 _RSS_CHILD = r"""
 import json, resource, sys
 from halftone.image import encode_png, to_uint8
+from halftone.kernel import keep_freed_memory
 from halftone.render import render
 from halftone.scene import parse_scene
 
+keep_freed_memory()  # as the command line runs
 def status(key):
     with open("/proc/self/status") as f:
         return next(int(line.split()[1]) * 1024 for line in f if line.startswith(key))
@@ -109,7 +111,8 @@ print(json.dumps({"before": before, "peak": status("VmHWM:")}))
 def peak_rss_bytes(scene_dict: dict, python: Optional[str] = None, env: Optional[dict] = None) -> int:
     """How far a render raises the resident set size above where it started (Linux).
 
-    In a fresh process, after the scene is parsed and the imports are done:
+    In a fresh process set up as the command line's, after the scene is
+    parsed and the imports are done:
     the peak (VmHWM, reset just before) less the size then (VmRSS).  Pages of
     the display file's arrays that are never touched do not count, nor does
     what the interpreter holds already.
