@@ -171,6 +171,7 @@ typedef struct ht_stats {
     int64_t aa_pixels;                  /* pixels anti-aliased                      */
     int64_t aa_tests;                   /* classifications below pixel size         */
     int64_t aa_exact_fallbacks;         /* exact pixels too full, sampled instead   */
+    int64_t between_pixel_centres;      /* polygons left out: no pixel centre in their box (aa 0) */
 } ht_stats;
 
 void ht_default_options(ht_options *options);

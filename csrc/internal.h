@@ -74,6 +74,20 @@ int ht__winding(const double *xy, int64_t begin, int64_t end, double px, double 
 /* Bounding box (x_min, y_min, x_max, y_max) of xy[begin..end). */
 void ht__bbox(const double *xy, int64_t begin, int64_t end, double *bbox);
 
+/* Whether the closed box bb (x_min, y_min, x_max, y_max) holds the centre
+ * (j + 0.5, i + 0.5) of a pixel of the image.  Sampled at pixel centres
+ * alone (no anti-aliasing), a polygon whose box holds none is seen at no
+ * pixel, and the subdivision would only prove it, square by square, down
+ * to pixel size: a mesh of more triangles than the picture has pixels is
+ * mostly such triangles (mesh_100k at 160x120: 56% of those facing the
+ * eye).  x - 0.5 is exact for any x a pixel centre is near. */
+static inline int ht__holds_a_pixel_centre(const double *bb, int32_t width, int32_t height)
+{
+    const double x_lo = fmax(ceil(bb[0] - 0.5), 0.0), x_hi = fmin(floor(bb[2] - 0.5), width - 1.0);
+    const double y_lo = fmax(ceil(bb[1] - 0.5), 0.0), y_hi = fmin(floor(bb[3] - 0.5), height - 1.0);
+    return x_lo <= x_hi && y_lo <= y_hi;
+}
+
 /* Start a thread of the kernel's with a stack of its own size (memory.c):
  * the exact areas keep some 80 KB on the stack below the subdivision's
  * recursion, more than some systems give a thread by default (musl: 128

@@ -718,6 +718,14 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     const double *xy = polygons->xy;
     for (int64_t k = 0; k < n; k++) {
         const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
+        if (options->aa == 0) {  /* seen at no pixel centre: no edges at all */
+            double bb[4];
+            ht__bbox(xy, b, e, bb);
+            if (!ht__holds_a_pixel_centre(bb, options->width, options->height)) {
+                stats->between_pixel_centres++;
+                continue;
+            }
+        }
         for (int64_t i = b; i < e; i++) {
             const int64_t j = i + 1 < e ? i + 1 : b;
             const double ax = xy[2 * i], ay = xy[2 * i + 1], bx = xy[2 * j], by = xy[2 * j + 1];

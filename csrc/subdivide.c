@@ -39,6 +39,7 @@ typedef struct subdivision {
     const int64_t *offsets;
     const double *planes;
     int64_t n;
+    int64_t n_listed;         /* the root's list: polygons not left out (ht__holds_a_pixel_centre) */
     item *list;               /* [n] parts 2 and 3 */
     int32_t *surround;        /* [surround_capacity] part 1 stack */
     int64_t surround_capacity;
@@ -842,7 +843,7 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     ht_stats *stats = s->stats;
     stats->squares_per_level[level]++;
     stats->polygons_per_level[level] += (s_hi - s_lo) + (p_hi - p_lo);
-    stats->saved_by_three_part_list += s->n - (p_hi - p_lo);
+    stats->saved_by_three_part_list += s->n_listed - (p_hi - p_lo);
     stats->saved_by_shelving += shelved;
     item *list = s->list;
     int32_t *surround = s->surround;
@@ -1019,7 +1020,7 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
         if (s->three_part_list)
             visit(s, level + 1, x, y, half, s_lo, top, p_lo, p_end, shelved);
         else  /* without inherited lists every polygon is tested again */
-            visit(s, level + 1, x, y, half, top, top, 0, s->n, 0);
+            visit(s, level + 1, x, y, half, top, top, 0, s->n_listed, 0);
     }
 }
 
@@ -1417,20 +1418,25 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     int8_t *turns = s.tag_inside + n;
     s.orient = turns;
 
+    int64_t listed = 0;
     for (int64_t k = 0; k < n; k++) {
         double bb[4];
         ht__bbox(s.xy, s.offsets[k], s.offsets[k + 1], bb);
-        s.list[k].x_min = float_below(bb[0]);
-        s.list[k].y_min = float_below(bb[1]);
-        s.list[k].x_max = float_above(bb[2]);
-        s.list[k].y_max = float_above(bb[3]);
-        s.list[k].k = (int32_t)k;
         s.tag_level[k] = NO_TAG;
         turns[k] = triangle_turn(s.xy, s.offsets, k);
+        if (options->aa == 0 && !ht__holds_a_pixel_centre(bb, s.width, s.height)) continue;
+        item *it = &s.list[listed++];
+        it->x_min = float_below(bb[0]);
+        it->y_min = float_below(bb[1]);
+        it->x_max = float_above(bb[2]);
+        it->y_max = float_above(bb[3]);
+        it->k = (int32_t)k;
     }
+    stats->between_pixel_centres = n - listed;
+    s.n_listed = listed;
     if (frontier < 0) {
-        /* The root's "parent" has every polygon in part 2 and none in part 1. */
-        visit(&s, 0, 0, 0, root, 0, 0, 0, n, 0);
+        /* The root's "parent" has every polygon listed in part 2 and none in part 1. */
+        visit(&s, 0, 0, 0, root, 0, 0, 0, listed, 0);
         return s.status;
     }
 
@@ -1474,7 +1480,7 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     s.tiles = &t;
     t.proto = &s;
     t.final_out = out;
-    visit(&s, 0, 0, 0, root, 0, 0, 0, n, 0);
+    visit(&s, 0, 0, 0, root, 0, 0, 0, listed, 0);
     if (s.status != HT_OK) return s.status;
     s.frontier_level = -1;  /* the jobs' copies of s visit everything */
     return run_tiles(&t, threads, &frontier_out, out, stats);

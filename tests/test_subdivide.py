@@ -130,3 +130,39 @@ def test_a_triangle_touching_a_square_at_a_corner_alone_is_not_inside_it(method,
     sub = kernel.subdivide(p, 64, 64, method=method, devices=kernel.Devices(one_edge_tags=tags))
     ids = kernel.scan(sub.entries, 64, 64, sub.segments if method == "edge" else None)
     assert np.argwhere(ids != truth).tolist() == []
+
+
+@pytest.mark.parametrize("method", sorted(kernel.METHODS))
+def test_polygons_between_pixel_centres_are_left_out_without_anti_aliasing(method):
+    """A polygon whose box holds no pixel centre of the image is seen at no
+    pixel centre: without anti-aliasing the kernel leaves it out (counted),
+    and the picture is the one it would make with it; a polygon whose box
+    touches a centre, or that covers one on its edge, stays."""
+    back = [(0, 0), (16, 0), (16, 16), (0, 16)]
+    between = [
+        [(2.6, 2.6), (3.4, 2.6), (3.0, 3.4)],          # inside one pixel, off its centre
+        [(4.55, 1.0), (5.45, 1.0), (5.0, 9.0)],         # tall, between two columns of centres
+        [(20.0, 3.0), (30.0, 3.0), (25.0, 9.0)],        # off the image (16 wide)
+        [(7.6, 15.6), (8.4, 15.6), (8.0, 18.0)],        # below the last row of centres
+    ]
+    staying = [
+        [(10.5, 10.5), (11.2, 10.5), (10.8, 11.2)],     # a vertex on a centre
+        [(12.0, 4.5), (13.0, 4.5), (12.5, 4.0)],        # a centre on its edge (seen or not: a tie)
+        [(2.0, 12.0), (4.0, 12.0), (3.0, 14.0)],        # covers centres outright
+    ]
+    outlines = [back] + between + staying
+    # Everything in front of the back square, the small ones nearest.
+    planes = [(0, 0, 2)] + [(0, 0, 1)] * (len(between) + len(staying))
+    entries, segments, _, stats, _ = kernel.subdivide(polygons(outlines, planes), 16, 16, method=method)
+    assert stats.between_pixel_centres == len(between)
+    ids = kernel.scan(entries, 16, 16, segments)
+    assert {0, 5, 7} <= set(np.unique(ids).tolist()) <= {0, 5, 6, 7}
+    # Ray-cast at every centre: the nearest polygon holding it.
+    for i in range(16):
+        for j in range(16):
+            holding = [k for k in range(len(outlines))
+                       if kernel.winding(polygons(outlines, planes), k, j + 0.5, i + 0.5) != 0]
+            assert ids[i, j] == (holding[-1] if len(holding) > 1 else holding[0])
+    # With anti-aliasing every polygon's area counts: none is left out.
+    *_, aa_stats, _ = kernel.subdivide(polygons(outlines, planes), 16, 16, method=method, aa=2)
+    assert aa_stats.between_pixel_centres == 0

@@ -159,6 +159,7 @@ class SubdivisionStats:
     squares_per_level: list
     polygons_per_level: list
     counts: dict          # the ht_stats counters named in _STAT_FIELDS
+    between_pixel_centres: int = 0   # left out at the root: no pixel centre in their box (aa 0)
 
 
 class Subdivision(NamedTuple):
@@ -253,6 +254,7 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
         squares_per_level=[int(stats.squares_per_level[i]) for i in range(levels)],
         polygons_per_level=[int(stats.polygons_per_level[i]) for i in range(levels)],
         counts={name: int(getattr(stats, name)) for name in _STAT_FIELDS},
+        between_pixel_centres=int(stats.between_pixel_centres),
     )
     table = None
     if translucent is not None:
