@@ -153,16 +153,16 @@ def test_polygons_between_pixel_centres_are_left_out_without_anti_aliasing(metho
     outlines = [back] + between + staying
     # Everything in front of the back square, the small ones nearest.
     planes = [(0, 0, 2)] + [(0, 0, 1)] * (len(between) + len(staying))
-    entries, segments, _, stats, _ = kernel.subdivide(polygons(outlines, planes), 16, 16, method=method)
+    polys = polygons(outlines, planes)
+    entries, segments, _, stats, _ = kernel.subdivide(polys, 16, 16, method=method)
     assert stats.between_pixel_centres == len(between)
     ids = kernel.scan(entries, 16, 16, segments)
     assert {0, 5, 7} <= set(np.unique(ids).tolist()) <= {0, 5, 6, 7}
-    # Ray-cast at every centre: the nearest polygon holding it.
+    # Ray-cast at every centre: the nearest polygon holding it (smallest key, then number).
     for i in range(16):
         for j in range(16):
-            holding = [k for k in range(len(outlines))
-                       if kernel.winding(polygons(outlines, planes), k, j + 0.5, i + 0.5) != 0]
-            assert ids[i, j] == (holding[-1] if len(holding) > 1 else holding[0])
+            holding = [k for k in range(len(outlines)) if kernel.winding(polys, k, j + 0.5, i + 0.5) != 0]
+            assert ids[i, j] == min(holding, key=lambda k: (planes[k][2], k))
     # With anti-aliasing every polygon's area counts: none is left out.
-    *_, aa_stats, _ = kernel.subdivide(polygons(outlines, planes), 16, 16, method=method, aa=2)
+    *_, aa_stats, _ = kernel.subdivide(polys, 16, 16, method=method, aa=2)
     assert aa_stats.between_pixel_centres == 0
