@@ -191,7 +191,21 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
     """World polygons (vertices, offsets) to screen polygons with depth planes.
 
     ``hidden`` (bool (n,)) marks polygons known to be hidden from the eye
-    (closed_surfaces.hidden_back_faces), which are left out before any work."""
+    (closed_surfaces.hidden_back_faces), which are left out before any work.
+    A scene of triangles only takes a path laid out for them (triangles.py),
+    which gives the same bits."""
+    if _uniform_count(offsets) == 3:
+        from halftone.triangles import project_triangles  # it builds on this module's parts
+
+        screen = project_triangles(vertices, view, hidden)
+        if screen is not None:
+            return screen
+    return project_any_polygons(vertices, offsets, view, hidden)
+
+
+def project_any_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
+                         hidden: Optional[np.ndarray] = None) -> ScreenPolygons:
+    """project_polygons for polygons of any number of vertices, cut at the near plane."""
     counts = np.diff(offsets)
     culled_hidden = 0
     shown = None  # scene index of each polygon kept, when some were hidden
@@ -298,20 +312,24 @@ def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarr
     if n < 2:
         return planes
     scale = np.abs(planes[:, 0]) * width + np.abs(planes[:, 1]) * height + np.abs(planes[:, 2])
+    image = np.array([width, height])
     with np.errstate(divide="ignore", invalid="ignore"):
-        coef = planes * (np.array([width, height, 1.0]) / scale[:, None])
-    order = np.argsort(coef[:, 2], kind="stable")
-    sorted_coef = coef[order]
-    constant = sorted_coef[:, 2]
+        constant = planes[:, 2] * (1.0 / scale)
+    order = _stable_argsort(constant)
+    constant = constant[order]
     pairs = []
     for lag in range(1, min(_COPLANAR_NEIGHBOURS, n - 1) + 1):
         at = np.flatnonzero(constant[lag:] - constant[:-lag] <= _COPLANAR_WINDOW)
         if not len(at):
             break  # sorted: no closer pairs at larger lags
-        close = np.all(np.abs(sorted_coef[at + lag, :2] - sorted_coef[at, :2]) <= _COPLANAR_WINDOW, axis=1)
-        at = at[close]
-        if len(at):
-            pairs.append(np.stack([order[at], order[at + lag]], axis=1))
+        i, j = order[at], order[at + lag]
+        # The slopes, scaled likewise, only for the few candidates.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope_i = planes[i, :2] * (image / scale[i, None])
+            slope_j = planes[j, :2] * (image / scale[j, None])
+        close = np.all(np.abs(slope_j - slope_i) <= _COPLANAR_WINDOW, axis=1)
+        if close.any():
+            pairs.append(np.stack([i[close], j[close]], axis=1))
     if not pairs:
         return planes
     pairs = np.concatenate(pairs)
@@ -330,6 +348,30 @@ def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarr
         if (label == before).all():
             break
     return planes[label]
+
+
+def _stable_argsort(values: np.ndarray) -> np.ndarray:
+    """np.argsort(values, kind="stable"), several times faster.
+
+    numpy's quicksort is vectorized (x86-simd-sort) and its stable sort is
+    not; the two orders differ only within runs of equal values (or of
+    NaNs), which are put back in index order here.
+    """
+    order = np.argsort(values)
+    ranked = values[order]
+    same = ranked[1:] == ranked[:-1]
+    nan = np.isnan(ranked)
+    same |= nan[1:] & nan[:-1]
+    if not same.any():
+        return order
+    # Each run of equal values: its positions, by run and then by index.
+    in_run = np.zeros(len(order), dtype=bool)
+    in_run[1:] |= same
+    in_run[:-1] |= same
+    run = np.cumsum(np.concatenate([[True], ~same]))
+    at = np.flatnonzero(in_run)
+    order[at] = order[at][np.lexsort((order[at], run[at]))]
+    return order
 
 
 def _same_plane_at_vertices(pairs, planes, xy, offsets) -> np.ndarray:
