@@ -53,12 +53,12 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
     if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX)
         return 0;
     const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
-    return n * sizeof(surface)                          /* per surface, by root face  */
+    return n * sizeof(surface)                          /* per surface (at most n)    */
          + nv * sizeof(int32_t)                         /* welded point of each vertex */
          + table_slots(nv) * sizeof(int32_t)            /* vertex hash table           */
          + (nv + 1) * sizeof(int32_t)                   /* edges' starts by low end    */
          + nv * sizeof(edge_record)                     /* edges by their lower point  */
-         + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, root, bad face      */
+         + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
 }
 
 static uint64_t mix(uint64_t x)  /* splitmix64's finaliser */
@@ -78,6 +78,22 @@ static uint64_t bits_of(double v)
     return u;
 }
 
+static size_t slot_of(const double *p, size_t slots)
+{
+    return (size_t)mix(mix(mix(bits_of(p[0])) ^ bits_of(p[1])) ^ bits_of(p[2])) & (slots - 1);
+}
+
+/* Vertices ahead of the one being joined whose slots are fetched into the
+ * cache meanwhile: a mesh's table is megabytes, and without this a third of
+ * the whole pass waited on its probes. */
+enum { PREFETCH_AHEAD = 16 };
+
+#if defined(__GNUC__) || defined(__clang__)
+#define PREFETCH(address) __builtin_prefetch(address)
+#else
+#define PREFETCH(address) ((void)0)
+#endif
+
 /* point[i]: the number of vertex i's point (its coordinates), numbered in
  * the order first met, so that a mesh's neighbours get near numbers;
  * returns how many points. */
@@ -85,10 +101,16 @@ static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots,
 {
     int32_t n_points = 0;
     for (size_t s = 0; s < slots; s++) table[s] = -1;
+    size_t ahead[PREFETCH_AHEAD];  /* the slots of vertices i .. i + PREFETCH_AHEAD - 1, by i mod */
+    for (int64_t i = 0; i < nv && i < PREFETCH_AHEAD; i++) ahead[i] = slot_of(xyz + 3 * i, slots);
     for (int64_t i = 0; i < nv; i++) {
         const double *p = xyz + 3 * i;
-        uint64_t h = mix(mix(mix(bits_of(p[0])) ^ bits_of(p[1])) ^ bits_of(p[2]));
-        size_t s = (size_t)h & (slots - 1);
+        size_t s = ahead[i % PREFETCH_AHEAD];
+        if (i + PREFETCH_AHEAD < nv) {
+            const size_t later = slot_of(p + 3 * PREFETCH_AHEAD, slots);
+            PREFETCH(&table[later]);
+            ahead[i % PREFETCH_AHEAD] = later;
+        }
         for (;;) {
             const int32_t j = table[s];
             if (j < 0) {
@@ -264,7 +286,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     at += (size_t)nv * sizeof(edge_record);
     int32_t *parent = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
-    int32_t *root = (int32_t *)at;
+    int32_t *surface_of = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
     uint8_t *bad = (uint8_t *)at;
 
@@ -275,23 +297,33 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     memset(bad, 0, (size_t)n);
     match_edges(offsets, n, point, n_points, &edges, parent, bad);
 
-    /* Each surface (by its root face): closed, opaque, in front of the near
-     * plane, and its box.  In front of the near plane puts the eye outside
-     * it too: a surface round the eye would pass behind it as well, and so
-     * would one of its vertices. */
-    for (int64_t f = 0; f < n; f++) {
-        surface *s = &surfaces[f];
-        s->ok = 1;
-        s->volume = s->area = 0;
-        for (int d = 0; d < 3; d++) {
-            s->lo[d] = INFINITY;
-            s->hi[d] = -INFINITY;
-        }
-    }
+    /* The surfaces, numbered in the order of their first faces: a root face
+     * comes before the rest of its surface (unite keeps the lower number),
+     * so surface[f] is set for it when its other faces ask.  Only as many
+     * records are touched as there are surfaces, which for a mesh is a few:
+     * the untouched pages of the scratch are never paged in. */
+    int32_t n_surfaces = 0;
     for (int64_t f = 0; f < n; f++) {
         const int32_t r = find(parent, (int32_t)f);
-        root[f] = r;
-        surface *s = &surfaces[r];
+        if (r == f) {
+            surface *s = &surfaces[n_surfaces];
+            s->ok = 1;
+            s->volume = s->area = 0;
+            for (int d = 0; d < 3; d++) {
+                s->lo[d] = INFINITY;
+                s->hi[d] = -INFINITY;
+            }
+            surface_of[f] = n_surfaces++;
+        } else {
+            surface_of[f] = surface_of[r];
+        }
+    }
+    /* Each surface: closed, opaque, in front of the near plane, and its
+     * box.  In front of the near plane puts the eye outside it too: a
+     * surface round the eye would pass behind it as well, and so would one
+     * of its vertices. */
+    for (int64_t f = 0; f < n; f++) {
+        surface *s = &surfaces[surface_of[f]];
         if (bad[f] || (in->opaque && !in->opaque[f])) s->ok = 0;
         for (int64_t i = offsets[f]; i < offsets[f + 1]; i++) {
             const double *p = xyz + 3 * i;
@@ -307,7 +339,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     /* Volumes (their signs say which way the faces point) and areas */
     double normal[3];
     for (int64_t f = 0; f < n; f++) {
-        surface *s = &surfaces[root[f]];
+        surface *s = &surfaces[surface_of[f]];
         if (!s->ok) continue;
         const double centre[3] = {0.5 * (s->lo[0] + s->hi[0]), 0.5 * (s->lo[1] + s->hi[1]),
                                   0.5 * (s->lo[2] + s->hi[2])};
@@ -318,9 +350,8 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
      * in->thickness of its size.  Faces back to back are a tie, not one in
      * front of the other, and faces that leave their planes by as much as
      * the scene allows can enclose a sliver of volume between them. */
-    for (int64_t f = 0; f < n; f++) {
-        if (root[f] != f) continue;
-        surface *s = &surfaces[f];
+    for (int32_t k = 0; k < n_surfaces; k++) {
+        surface *s = &surfaces[k];
         double diagonal2 = 0;
         for (int d = 0; d < 3; d++) diagonal2 += (s->hi[d] - s->lo[d]) * (s->hi[d] - s->lo[d]);
         /* V / A > t d, with s->volume = 6 V and s->area = 2 A */
@@ -331,7 +362,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
      * out, points along the ray that reaches the face. */
     int64_t count = 0;
     for (int64_t f = 0; f < n; f++) {
-        const surface *s = &surfaces[root[f]];
+        const surface *s = &surfaces[surface_of[f]];
         if (!s->ok) continue;
         const double *p0 = xyz + 3 * offsets[f];
         fan(xyz, offsets[f], offsets[f + 1], p0, normal, NULL);
