@@ -360,8 +360,8 @@ def _stable_argsort(values: np.ndarray) -> np.ndarray:
     order = np.argsort(values)
     ranked = values[order]
     same = ranked[1:] == ranked[:-1]
-    nan = np.isnan(ranked)
-    same |= nan[1:] & nan[:-1]
+    if len(ranked) and np.isnan(ranked[-1]):  # NaNs sort last: one run there
+        same |= np.isnan(ranked[:-1])
     if not same.any():
         return order
     # Each run of equal values: its positions, by run and then by index.

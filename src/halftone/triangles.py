@@ -25,9 +25,10 @@ from halftone.kernel import KernelPolygons
 
 
 #: Triangles taken at a time: a block's temporaries, (3, BLOCK) doubles
-#: each, stay in the processor's cache, where the whole mesh's would not.
+#: each, stay in the processor's cache, where the whole mesh's would not
+#: (on the benchmark's mesh of 100k triangles 4096 to 16384 were fastest).
 #: Every quantity is per triangle, so the blocks give the bits the whole would.
-BLOCK = 4096
+BLOCK = 8192
 
 
 def project_triangles(vertices: np.ndarray, view: "camera.View",
@@ -41,35 +42,38 @@ def project_triangles(vertices: np.ndarray, view: "camera.View",
         shown = np.flatnonzero(~hidden)
     else:
         shown = np.arange(len(corners))
-    blocks = []
+    # The blocks' triangles that are kept are written on at `kept`: in the
+    # kernel's layout for xy, so nothing is joined or rearranged after.
+    total = len(shown)
+    index, xy, normals, h = (np.empty(total, dtype=np.int64), np.empty((total, 3, 2)),
+                             np.empty((total, 3)), np.empty(total))
     counts = np.zeros(3, dtype=np.int64)  # behind the eye, dropped, off the image
-    for start in range(0, len(shown), BLOCK):
-        index = shown[start:start + BLOCK]
-        block = _project_block(corners[index], index, view, counts)
+    kept = 0
+    for start in range(0, total, BLOCK):
+        block_index = shown[start:start + BLOCK]
+        block = _project_block(corners[block_index], block_index, view, counts)
         if block is None:
             return None
-        blocks.append(block)
-    if blocks:
-        index, sx, sy, normals, h = (np.concatenate(parts, axis=-1 if k in (1, 2) else 0)
-                                     for k, parts in enumerate(zip(*blocks)))
-    else:
-        index, sx, sy, normals, h = (np.zeros(0, dtype=np.int64), np.zeros((3, 0)), np.zeros((3, 0)),
-                                     np.zeros((0, 3)), np.zeros(0))
+        block_index, sx, sy, unit, block_h = block
+        end = kept + len(block_index)
+        index[kept:end] = block_index
+        xy[kept:end, :, 0] = sx.T
+        xy[kept:end, :, 1] = sy.T
+        normals[kept:end] = unit.T
+        h[kept:end] = block_h
+        kept = end
+    index, xy, normals, h = index[:kept], xy[:kept], normals[:kept], h[:kept]
     culled_behind, dropped, culled_outside = (int(c) for c in counts)
 
     planes = camera._depth_planes(normals, h, view)
     with np.errstate(all="ignore"):
-        finite = np.isfinite(planes).all(axis=1)
-    if not finite.all():  # a plane so nearly edge-on that its key overflowed
+        finite_planes = np.isfinite(planes)
+    if not finite_planes.all():  # a plane so nearly edge-on that its key overflowed
+        finite = finite_planes.all(axis=1)
         dropped += int(np.count_nonzero(~finite))
-        sx, sy, normals, h, planes, index = (sx[:, finite], sy[:, finite], normals[finite],
-                                             h[finite], planes[finite], index[finite])
-    n = len(index)
-    xy = np.empty((n, 3, 2))
-    xy[:, :, 0] = sx.T
-    xy[:, :, 1] = sy.T
+        xy, normals, h, planes, index = xy[finite], normals[finite], h[finite], planes[finite], index[finite]
     xy = xy.reshape(-1, 2)
-    offsets = np.arange(0, 3 * n + 1, 3, dtype=np.int64)
+    offsets = np.arange(0, len(xy) + 1, 3, dtype=np.int64)
     planes = camera._share_coplanar_planes(planes, xy, offsets, view.width, view.height)
     return camera.ScreenPolygons(
         kernel=KernelPolygons(xy=xy, offsets=offsets, planes=planes),
@@ -81,17 +85,16 @@ def project_triangles(vertices: np.ndarray, view: "camera.View",
 def _project_block(corners: np.ndarray, index: np.ndarray, view, counts: np.ndarray):
     """One block of triangles, corners (b, 3, 3) with their scene indices:
     those the kernel is to see, as (index, sx (3, k), sy (3, k), unit normals
-    (k, 3), h), adding to counts those behind the eye, dropped and off the
+    (3, k), h), adding to counts those behind the eye, dropped and off the
     image; None if one crosses the near plane."""
     x, y, z = _to_view(corners, view)
     z_min = np.minimum(np.minimum(z[0], z[1]), z[2])
-    z_max = np.maximum(np.maximum(z[0], z[1]), z[2])
-    behind = z_max <= view.near
-    if np.any(~behind & (z_min < view.near)):
-        return None
-    n_behind = int(np.count_nonzero(behind))
-    if n_behind:
-        counts[0] += n_behind
+    if z_min.min(initial=np.inf) < view.near:  # some reach behind the near plane
+        z_max = np.maximum(np.maximum(z[0], z[1]), z[2])
+        behind = z_max <= view.near
+        if np.any(~behind & (z_min < view.near)):
+            return None
+        counts[0] += int(np.count_nonzero(behind))
         front = ~behind
         x, y, z, index = x[:, front], y[:, front], z[:, front], index[front]
 
@@ -112,16 +115,15 @@ def _project_block(corners: np.ndarray, index: np.ndarray, view, counts: np.ndar
     counts[2] += int(np.count_nonzero(outside))
     use = ~(flat | outside)
     if not use.all():
-        return index[use], sx[:, use], sy[:, use], unit[:, use].T, h[use]
-    return index, sx, sy, unit.T, h
+        return index[use], sx[:, use], sy[:, use], unit[:, use], h[use]
+    return index, sx, sy, unit, h
 
 
 def _to_view(corners: np.ndarray, view) -> tuple:
     """World corners (T, 3, 3) to view coordinates xv, yv, zv, each (3, T):
     camera._rotate's sums, written into rows."""
-    d = corners - view.eye
-    dx, dy, dz = d[:, :, 0].T, d[:, :, 1].T, d[:, :, 2].T
-    b = view.basis
+    eye, b = view.eye, view.basis
+    dx, dy, dz = (corners[:, :, k].T - eye[k] for k in range(3))
     out = np.empty((3, 3, len(corners)))
     for k in range(3):
         np.multiply(dx, b[k, 0], out=out[k])
@@ -160,13 +162,18 @@ def _planes(x, y, z):
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = normal / length
     unit[:, degenerate] = np.array([[0.0], [0.0], [1.0]])
-    centroid = np.stack([_sum3(x), _sum3(y), _sum3(z)]) / 3
+    centroid = np.empty_like(normal)
+    for k, values in enumerate((x, y, z)):
+        np.add(values[0], values[1], out=centroid[k])
+        centroid[k] += values[2]
+    centroid /= 3
     d2 = x * x + y * y + z * z
     d2_min = np.minimum(np.minimum(d2[0], d2[1]), d2[2])
     # The first corner at the least distance, as camera._planes picks it.
-    first = np.where(d2[0] == d2_min, 0, np.where(d2[1] == d2_min, 1, 2))
-    columns = np.arange(x.shape[1])
-    nearest = np.stack([x[first, columns], y[first, columns], z[first, columns]])
+    at_0, at_1 = d2[0] == d2_min, d2[1] == d2_min
+    nearest = np.empty_like(normal)
+    for k, values in enumerate((x, y, z)):
+        nearest[k] = np.where(at_0, values[0], np.where(at_1, values[1], values[2]))
     h = _dot(unit, nearest)
     near_point = np.where(_dot(centroid, centroid) < d2_min, centroid, nearest)
     return unit, h, degenerate, near_point
