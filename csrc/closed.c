@@ -22,6 +22,7 @@ static const double FACING_MARGIN = 1e-9;
 
 typedef struct surface {
     double lo[3], hi[3];  /* bounding box                                    */
+    double origin[3];     /* its first vertex, which volumes are taken from  */
     double volume;        /* six times the enclosed volume, signed           */
     double area;          /* twice the surface's area                        */
     int32_t ok;           /* still a candidate                                */
@@ -59,6 +60,21 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
          + (nv + 1) * sizeof(int32_t)                   /* edges' starts by low end    */
          + nv * sizeof(edge_record)                     /* edges by their lower point  */
          + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
+}
+
+/* Whether every value is finite: its exponent bits not all ones.  Tested
+ * on the bits without a branch, so that the compiler vectorizes the loop
+ * over a mesh's million coordinates. */
+static int all_finite(const double *values, int64_t n)
+{
+    const uint64_t exponent = 0x7FF0000000000000ull;
+    uint64_t nonfinite = 0;
+    for (int64_t i = 0; i < n; i++) {
+        uint64_t u;
+        memcpy(&u, &values[i], sizeof u);
+        nonfinite |= (uint64_t)((u & exponent) == exponent);
+    }
+    return nonfinite == 0;
 }
 
 static uint64_t mix(uint64_t x)  /* splitmix64's finaliser */
@@ -265,8 +281,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     for (int64_t f = 0; f < n; f++)  /* offsets[f] >= 0 here, so no overflow */
         if (in->offsets[f + 1] < in->offsets[f] || in->offsets[f + 1] - in->offsets[f] < 3)
             return HT_ERR_OFFSETS;
-    for (int64_t i = 0; i < 3 * nv; i++)
-        if (!isfinite(in->xyz[i])) return HT_ERR_NONFINITE;
+    if (!all_finite(in->xyz, 3 * nv)) return HT_ERR_NONFINITE;
     memset(hidden, 0, (size_t)n);
     *n_hidden = 0;
     if (n < 4) return HT_OK;  /* a closed surface has four faces at least */
@@ -312,19 +327,25 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
             for (int d = 0; d < 3; d++) {
                 s->lo[d] = INFINITY;
                 s->hi[d] = -INFINITY;
+                s->origin[d] = xyz[3 * offsets[f] + d];
             }
             surface_of[f] = n_surfaces++;
         } else {
             surface_of[f] = surface_of[r];
         }
     }
-    /* Each surface: closed, opaque, in front of the near plane, and its
-     * box.  In front of the near plane puts the eye outside it too: a
-     * surface round the eye would pass behind it as well, and so would one
-     * of its vertices. */
+    /* Each surface: closed, opaque, in front of the near plane, its box,
+     * its volume (whose sign says which way its faces point) and its area,
+     * in one pass.  In front of the near plane puts the eye outside it too:
+     * a surface round the eye would pass behind it as well, and so would
+     * one of its vertices.  The volume is taken from a point on the surface,
+     * so its rounding is that of the surface's size, not of its distance
+     * from the world's origin. */
+    double normal[3];
     for (int64_t f = 0; f < n; f++) {
         surface *s = &surfaces[surface_of[f]];
         if (bad[f] || (in->opaque && !in->opaque[f])) s->ok = 0;
+        if (!s->ok) continue;  /* nothing more of it matters */
         for (int64_t i = offsets[f]; i < offsets[f + 1]; i++) {
             const double *p = xyz + 3 * i;
             const double rel[3] = {p[0] - in->eye[0], p[1] - in->eye[1], p[2] - in->eye[2]};
@@ -334,16 +355,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
                 if (p[d] > s->hi[d]) s->hi[d] = p[d];
             }
         }
-    }
-
-    /* Volumes (their signs say which way the faces point) and areas */
-    double normal[3];
-    for (int64_t f = 0; f < n; f++) {
-        surface *s = &surfaces[surface_of[f]];
-        if (!s->ok) continue;
-        const double centre[3] = {0.5 * (s->lo[0] + s->hi[0]), 0.5 * (s->lo[1] + s->hi[1]),
-                                  0.5 * (s->lo[2] + s->hi[2])};
-        fan(xyz, offsets[f], offsets[f + 1], centre, normal, &s->volume);
+        fan(xyz, offsets[f], offsets[f + 1], s->origin, normal, &s->volume);
         s->area += sqrt(dot3(normal, normal));
     }
     /* Too thin to trust: its mean thickness (volume over area) under
