@@ -112,15 +112,19 @@ enum { PREFETCH_AHEAD = 16 };
 
 /* point[i]: the number of vertex i's point (its coordinates), numbered in
  * the order first met, so that a mesh's neighbours get near numbers;
- * returns how many points. */
+ * returns how many points, or -1 if a coordinate is not finite (checked
+ * here, where every vertex is read anyway, rather than in a pass of its
+ * own over a mesh's megabytes). */
 static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots, int32_t *point)
 {
     int32_t n_points = 0;
     for (size_t s = 0; s < slots; s++) table[s] = -1;
     size_t ahead[PREFETCH_AHEAD];  /* the slots of vertices i .. i + PREFETCH_AHEAD - 1, by i mod */
     for (int64_t i = 0; i < nv && i < PREFETCH_AHEAD; i++) ahead[i] = slot_of(xyz + 3 * i, slots);
+    uint64_t nonfinite = 0;
     for (int64_t i = 0; i < nv; i++) {
         const double *p = xyz + 3 * i;
+        nonfinite |= !all_finite(p, 3);
         size_t s = ahead[i % PREFETCH_AHEAD];
         if (i + PREFETCH_AHEAD < nv) {
             const size_t later = slot_of(p + 3 * PREFETCH_AHEAD, slots);
@@ -142,7 +146,7 @@ static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots,
             s = (s + 1) & (slots - 1);
         }
     }
-    return n_points;
+    return nonfinite ? -1 : n_points;
 }
 
 static int32_t find(int32_t *parent, int32_t f)
@@ -281,10 +285,12 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     for (int64_t f = 0; f < n; f++)  /* offsets[f] >= 0 here, so no overflow */
         if (in->offsets[f + 1] < in->offsets[f] || in->offsets[f + 1] - in->offsets[f] < 3)
             return HT_ERR_OFFSETS;
-    if (!all_finite(in->xyz, 3 * nv)) return HT_ERR_NONFINITE;
-    memset(hidden, 0, (size_t)n);
-    *n_hidden = 0;
-    if (n < 4) return HT_OK;  /* a closed surface has four faces at least */
+    if (n < 4) {  /* a closed surface has four faces at least */
+        if (!all_finite(in->xyz, 3 * nv)) return HT_ERR_NONFINITE;
+        memset(hidden, 0, (size_t)n);
+        *n_hidden = 0;
+        return HT_OK;
+    }
 
     const size_t slots = table_slots((size_t)nv);
     char *at = scratch;
@@ -308,6 +314,9 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     const double *xyz = in->xyz;
     const int64_t *offsets = in->offsets;
     const int32_t n_points = weld(xyz, nv, table, slots, point);
+    if (n_points < 0) return HT_ERR_NONFINITE;
+    memset(hidden, 0, (size_t)n);
+    *n_hidden = 0;
     for (int64_t f = 0; f < n; f++) parent[f] = (int32_t)f;
     memset(bad, 0, (size_t)n);
     match_edges(offsets, n, point, n_points, &edges, parent, bad);

@@ -81,3 +81,22 @@ def test_huge_finite_values_give_a_status_not_a_crash():
         d = kernel.subdivide(p, 64, 64, method=method)
         ids = kernel.scan(d.entries, 64, 64, d.segments)
         assert ids.shape == (64, 64) and set(np.unique(ids)) <= {-1, 0, 1}
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("faces", [3, 4, 40])
+def test_back_face_culling_refuses_non_finite_coordinates_anywhere(bad, faces):
+    # Tetrahedra (four faces each, closed) or three faces of one: the check
+    # is made before any work for fewer than four faces, while the vertices
+    # are joined for more, and must find a bad value in any place.
+    tetra = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    faces_of = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    xyz = np.concatenate([tetra[faces_of[k % 4]] + 3.0 * (k // 4) for k in range(faces)])
+    offsets = np.arange(0, 3 * faces + 1, 3, dtype=np.int64)
+    eye, forward = np.array([0.3, 0.3, -10.0]), np.array([0.0, 0.0, 1.0])
+    kernel.hidden_back_faces(xyz, offsets, eye, forward, True, 0.1)  # finite: fine
+    for at in (0, 4, xyz.size - 1):
+        hostile = xyz.copy()
+        hostile.flat[at] = bad
+        with pytest.raises(KernelError, match="non-finite"):
+            kernel.hidden_back_faces(hostile, offsets, eye, forward, True, 0.1)
