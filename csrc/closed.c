@@ -241,6 +241,34 @@ static double dot3(const double *a, const double *b)
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
+/* v's largest component's power of two: v scaled by 2^-e has its largest
+ * component in [0.5, 1); 0 for the zero vector. */
+static int scale_of(const double *v)
+{
+    int e = 0;
+    (void)frexp(fmax(fmax(fabs(v[0]), fabs(v[1])), fabs(v[2])), &e);
+    return e;
+}
+
+/* sqrt((a . a) (b . b)), the product of two lengths, without overflow or
+ * underflow.  A face's normal has the units of an area: at coordinates of
+ * 1e77 its square overflows, at 1e-77 it underflows.  Where the squares
+ * are in a safe range the plain formula is used; elsewhere each vector is
+ * first scaled by a power of two, which changes no bit but the exponent's,
+ * so a scene scaled by a power of two hides the same faces (as
+ * halftone/vectors.py does for the geometry).  b NULL: the length of a. */
+static double lengths_product(const double *a, const double *b)
+{
+    static const double one[3] = {1, 0, 0};
+    if (!b) b = one;
+    const double aa = dot3(a, a), bb = dot3(b, b);
+    if (aa >= 0x1p-480 && aa <= 0x1p480 && bb >= 0x1p-480 && bb <= 0x1p480) return sqrt(aa * bb);
+    const int ea = scale_of(a), eb = scale_of(b);
+    const double sa[3] = {ldexp(a[0], -ea), ldexp(a[1], -ea), ldexp(a[2], -ea)};
+    const double sb[3] = {ldexp(b[0], -eb), ldexp(b[1], -eb), ldexp(b[2], -eb)};
+    return ldexp(sqrt(dot3(sa, sa) * dot3(sb, sb)), ea + eb);
+}
+
 static void cross3(const double *a, const double *b, double *out)
 {
     out[0] = a[1] * b[2] - a[2] * b[1];
@@ -365,7 +393,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
             }
         }
         fan(xyz, offsets[f], offsets[f + 1], s->origin, normal, &s->volume);
-        s->area += sqrt(dot3(normal, normal));
+        s->area += lengths_product(normal, NULL);
     }
     /* Too thin to trust: its mean thickness (volume over area) under
      * in->thickness of its size.  Faces back to back are a tie, not one in
@@ -390,7 +418,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         double ray[3];
         for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
         const double facing = dot3(normal, ray) * (s->volume > 0 ? 1 : -1);
-        if (facing > FACING_MARGIN * sqrt(dot3(normal, normal) * dot3(ray, ray))) {
+        if (facing > FACING_MARGIN * lengths_product(normal, ray)) {
             hidden[f] = 1;
             count++;
         }

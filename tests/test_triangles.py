@@ -67,6 +67,8 @@ def _awkward_triangles(rng, view, n: int) -> np.ndarray:
         tris[k, 2] = a + rng.uniform(0.2, 1) * (b - a) + rng.uniform(0.5, 2) * side
     for k in np.flatnonzero(kind == 7):  # far away
         tris[k] = eye + f * 1e6 + rng.normal(size=(3, 3)) * 2e5
+    for k in np.flatnonzero(kind == 8)[::2]:  # at the largest coordinates a scene may have
+        tris[k] = eye + f * 1e99 + rng.normal(size=(3, 3)) * 3e98
     return tris
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from halftone.kernel import KernelPolygons
 from halftone.scene import Camera
+from halftone.vectors import vector_lengths
 
 # A polygon with twice its area below this fraction of the sum of its squared
 # edge lengths has collinear or repeated points only; one whose plane passes
@@ -468,7 +469,7 @@ def _planes(pts, offsets, uniform):
     # Twice the area against the sum of squared edge lengths: scale-free, and
     # zero for collinear or repeated points.
     edges2 = _per_polygon(np.add, dx * dx + dy * dy + dz * dz, offsets, uniform)
-    length = np.sqrt(_dot_rows(normal, normal))
+    length = vector_lengths(normal[:, 0], normal[:, 1], normal[:, 2])
     # Newell's normal cancels for outlines that cross themselves (a bow tie),
     # and where it nearly cancels what is left is mostly rounding (a figure
     # eight far from the origin): where it is short and the largest fan cross
@@ -477,8 +478,9 @@ def _planes(pts, offsets, uniform):
     for k in np.flatnonzero(short):
         poly = pts[offsets[k]:offsets[k + 1]]
         cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
-        best = cross[np.argmax(_dot_rows(cross, cross))]
-        best_length = np.sqrt(_dot_rows(best, best))
+        cross_lengths = vector_lengths(cross[:, 0], cross[:, 1], cross[:, 2])
+        best = cross[np.argmax(cross_lengths)]
+        best_length = cross_lengths.max()
         if best_length > length[k]:
             normal[k] = best
             length[k] = best_length

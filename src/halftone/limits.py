@@ -16,8 +16,10 @@ each load, so a batch's worker processes inherit it):
 
 The vertex limit is checked while the polygon list is walked, before any
 array is made; the file size before the file is read (JSON of 512 MiB takes
-some 3 GiB as Python objects).  Coordinates beyond 1e100 would overflow
-(squared, they leave the float range).
+some 3 GiB as Python objects).  Beyond 1e100, products of three coordinates
+(a closed surface's volume) would leave the float range; the squared lengths
+of normals, products of four, are taken with a scaling that keeps them in it
+(vectors.py, and csrc/closed.c).
 """
 from __future__ import annotations
 
@@ -27,6 +29,8 @@ from dataclasses import dataclass, fields
 from typing import Mapping, Optional
 
 import numpy as np
+
+from halftone.vectors import vector_lengths
 
 from halftone.errors import HalftoneError
 
@@ -121,14 +125,15 @@ def non_planar(vertices: np.ndarray, offsets: np.ndarray, tolerance: float):
     normal = np.stack([np.add.reduceat((d[:, 1] - d2[:, 1]) * (d[:, 2] + d2[:, 2]), starts),
                        np.add.reduceat((d[:, 2] - d2[:, 2]) * (d[:, 0] + d2[:, 0]), starts),
                        np.add.reduceat((d[:, 0] - d2[:, 0]) * (d[:, 1] + d2[:, 1]), starts)], axis=1)
-    length = np.sqrt((normal * normal).sum(axis=1))
+    length = vector_lengths(normal[:, 0], normal[:, 1], normal[:, 2])
     edges2 = np.add.reduceat(((d - d2) ** 2).sum(axis=1), starts)
     for k in np.flatnonzero(length <= 1e-2 * edges2):  # nearly cancelled: try the fan
         p = d[starts[k]:starts[k] + n_v[k]]
         cross = np.cross(p[1:-1] - p[0], p[2:] - p[0])
-        best = cross[np.argmax((cross * cross).sum(axis=1))]
-        if np.sqrt(best @ best) > length[k]:
-            normal[k], length[k] = best, np.sqrt(best @ best)
+        cross_lengths = vector_lengths(cross[:, 0], cross[:, 1], cross[:, 2])
+        best = int(np.argmax(cross_lengths))
+        if cross_lengths[best] > length[k]:
+            normal[k], length[k] = cross[best], cross_lengths[best]
     size = np.sqrt(((np.maximum.reduceat(v, starts, axis=0) - np.minimum.reduceat(v, starts, axis=0)) ** 2)
                    .sum(axis=1))
     has_plane = length > 1e-12 * edges2

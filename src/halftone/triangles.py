@@ -22,6 +22,7 @@ import numpy as np
 
 from halftone import camera
 from halftone.kernel import KernelPolygons
+from halftone.vectors import vector_lengths
 
 
 #: Triangles taken at a time: a block's temporaries, (3, BLOCK) doubles
@@ -157,7 +158,7 @@ def _planes(x, y, z):
     normal[1] = _sum3(dz * (x + x2))
     normal[2] = _sum3(dx * (y + y2))
     edges2 = _sum3(dx * dx + dy * dy + dz * dz)
-    length = np.sqrt(_dot(normal, normal))
+    length = vector_lengths(normal[0], normal[1], normal[2])
     degenerate = length <= camera.DEGENERATE_AREA * edges2
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = normal / length
