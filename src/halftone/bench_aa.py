@@ -6,7 +6,7 @@ Usage::
         [--scenes few_large,cubes,interpenetrating,slivers,mesh_1k,mesh_10k,mesh_100k]
         [--settings 0,1,2,3,exact] [--methods edge,quad]
         [--peers zbuffer,moderngl,matplotlib] [--ref-factor 64]
-        [--repeat 9] [--budget 1] [--timeout 10]
+        [--repeat 9] [--min-time 0.25] [--budget 1] [--timeout 10]
         [--scale-scenes cubes,interpenetrating,slivers,mesh_1k]
         [--scale-sizes 320x240,640x480] [--out DIR]
 
@@ -41,8 +41,10 @@ own settings, in the same run (:mod:`halftone.bench_peers`): the numpy
 z-buffer with 1, 4, 16 and 64 samples per pixel, moderngl (MSAA 0/4/8/16;
 Mesa's llvmpipe here) and matplotlib's mplot3d (Agg, antialiased off/on).
 A peer that is missing or fails is reported as skipped, with the reason.
-Times are the best of ``--repeat`` whole pictures (fewer once the runs of
-a setting took ``--budget`` seconds); a scene's parse is not timed.
+Times are the best of ``--repeat`` whole pictures, or of more until the
+runs took ``--min-time`` seconds (short renders: the best of nine runs of a
+millisecond is mostly the machine's noise), fewer once they took
+``--budget`` seconds; every renderer alike; a scene's parse is not timed.
 
 **Metrics** against the reference, over all pixels: RMS and maximum absolute
 error, overall and per channel, and the fraction of pixels with a channel
@@ -124,13 +126,13 @@ def _worker_main(conn, scene_dict):       # pragma: no cover (subprocess)
             return
         if msg is None:
             return
-        method, aa, width, height, repeat, budget, threads = msg
+        method, aa, width, height, repeat, budget, min_time, threads = msg
         try:
             opts = RenderOptions(width=width, height=height, method=method,
                                  aa=aa, mode="flat", threads=threads)
             res, best, runs = bc.repeat_best(
                 lambda: render(scene, opts), repeat, budget,
-                bc.render_measures)
+                bc.render_measures, min_time)
             st = res.stats
             conn.send(("ok", {
                 "best": best, "runs": runs, "image": res.image,
@@ -193,13 +195,13 @@ class HalftoneWorker:
             self.conn.close()
         self.proc = self.conn = None
 
-    def run(self, method, aa, width, height, repeat, budget, timeout, threads=None):
+    def run(self, method, aa, width, height, repeat, budget, timeout, threads=None, min_time=0.0):
         """("ok", payload) | ("timeout", reason) | ("error", reason); threads
         None: the renderer's automatic choice."""
         try:
             if self.proc is None:
                 self._start()
-            self.conn.send((method, aa, width, height, repeat, budget, threads))
+            self.conn.send((method, aa, width, height, repeat, budget, min_time, threads))
             if self._wait(timeout + budget):
                 return self.conn.recv()
         except (EOFError, OSError, RuntimeError) as e:
@@ -284,7 +286,7 @@ def bench_scene(name: str, width: int, height: int, args, peers,
                 bc.progress(f"aa {name}: halftone {m} --aa {s}")
                 kind, got = worker.run(m, _aa_value(s), width, height,
                                        args.repeat, args.budget, args.timeout,
-                                       threads=args.threads)
+                                       threads=args.threads, min_time=args.min_time)
                 if kind != "ok":
                     r.update(status=kind, note=got)
                     continue
@@ -314,7 +316,8 @@ def bench_scene(name: str, width: int, height: int, args, peers,
                 if hasattr(p, "warm"):
                     p.warm(state, s)
                 img, best, runs = bc.repeat_best(
-                    lambda: p.render(state, s), args.repeat, args.budget)
+                    lambda: p.render(state, s), args.repeat, args.budget,
+                    min_time_s=args.min_time)
             except Exception as e:
                 r.update(status="skipped",
                          note=f"failed: {type(e).__name__}: {e}"[:300])
@@ -692,6 +695,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--budget", type=float, default=1.0,
                     help="seconds of runs after which a setting stops "
                          "repeating (default 1)")
+    ap.add_argument("--min-time", type=float, default=0.25,
+                    help="seconds a setting's runs go on for at least, past "
+                         "--repeat, every renderer alike (default 0.25; at "
+                         f"most {bc.MAX_RUNS} runs)")
     ap.add_argument("--timeout", type=float, default=10.0,
                     help="stop a halftone run after this many seconds "
                          "(default 10)")
@@ -752,9 +759,9 @@ def run(args) -> int:
                       f"(target (c): 1 thread); {os.cpu_count()} cores here")
     text = "\n\n".join([
         f"halftone bench aa: {args.width}x{args.height}, flat colours, "
-        f"whole-picture time, best of {args.repeat} (fewer once a setting's "
-        f"runs took {args.budget:g} s); errors in levels of 255 against the "
-        f"reference",
+        f"whole-picture time, best of {args.repeat} runs or more, until they "
+        f"took {args.min_time:g} s (at most {bc.MAX_RUNS}; fewer once they took "
+        f"{args.budget:g} s); errors in levels of 255 against the reference",
         reference_text(infos, args.ref_factor),
         "outside renderers:\n" + "\n".join(peer_notes),
         results_table(rows),

@@ -51,22 +51,31 @@ class Best:
         return self.values.get(key, default)
 
 
+#: Runs a setting's repeats go on to, at most, while they took less than
+#: their minimum time.
+MAX_RUNS = 200
+
+
 def repeat_best(fn: Callable[[], object], repeat: int,
                 budget_s: Optional[float] = None,
-                measures: Optional[Callable[[object, float], dict]] = None):
-    """Run fn() up to ``repeat`` times (at least once) and keep the best.
+                measures: Optional[Callable[[object, float], dict]] = None,
+                min_time_s: float = 0.0):
+    """Run fn() ``repeat`` times (at least once) and keep the best.
 
     Each run is :func:`timed`.  ``measures(result, seconds)`` turns a run into
     a dict of named times (default ``{"wall": seconds}``); the minimum of each
     over the runs is returned.  Once the runs so far took ``budget_s``
     seconds of wall time, no further run is started (a slow setting is then
-    the best of fewer runs).  Returns ``(last_result, best_dict, runs)``.
+    the best of fewer runs).  While they took less than ``min_time_s``,
+    runs go on past ``repeat`` (up to MAX_RUNS): the best of nine runs of a
+    millisecond is mostly the machine's noise.  Returns
+    ``(last_result, best_dict, runs)``.
     """
     best = Best()
     spent = 0.0
     result = None
     runs = 0
-    for _ in range(max(1, repeat)):
+    while True:
         result, dt = timed(fn)
         runs += 1
         spent += dt
@@ -74,6 +83,8 @@ def repeat_best(fn: Callable[[], object], repeat: int,
         for k, v in got.items():
             best.add(k, v)
         if budget_s is not None and spent >= budget_s:
+            break
+        if runs >= max(1, repeat) and (spent >= min_time_s or runs >= MAX_RUNS):
             break
     return result, dict(best.values), runs
 

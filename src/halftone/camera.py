@@ -106,6 +106,14 @@ def _uniform_count(offsets: np.ndarray) -> int:
     return k if k > 0 and int(offsets[-1]) == n * k and np.all(np.diff(offsets) == k) else 0
 
 
+#: Up to this many vertices in every polygon, _per_polygon sums column by
+#: column (and a scene of such polygons takes uniform_polygons.py).
+UNIFORM_MAX = 8
+#: From this many polygons on: below, its loops over corners cost more than
+#: its layout saves (measured on the benchmark's scenes of 6 to 49).
+UNIFORM_MIN_POLYGONS = 128
+
+
 def _per_polygon(ufunc, values: np.ndarray, offsets: np.ndarray, uniform: int) -> np.ndarray:
     """``ufunc`` over each polygon's run of ``values`` (offsets as the kernel's).
 
@@ -114,7 +122,7 @@ def _per_polygon(ufunc, values: np.ndarray, offsets: np.ndarray, uniform: int) -
     combined a column at a time, ((a + b) + c) + ...: several times faster
     than reduceat (whose order of summing is its own; this one is written
     out, and elementwise, so the same on every machine)."""
-    if 0 < uniform <= 8:
+    if 0 < uniform <= UNIFORM_MAX:
         rows = values.reshape((len(offsets) - 1, uniform) + values.shape[1:])
         out = ufunc(rows[:, 0], rows[:, 1]) if uniform > 1 else rows[:, 0].copy()
         for j in range(2, uniform):
@@ -193,12 +201,14 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
 
     ``hidden`` (bool (n,)) marks polygons known to be hidden from the eye
     (closed_surfaces.hidden_back_faces), which are left out before any work.
-    A scene of triangles only takes a path laid out for them (triangles.py),
-    which gives the same bits."""
-    if _uniform_count(offsets) == 3:
-        from halftone.triangles import project_triangles  # it builds on this module's parts
+    A scene whose polygons all have k vertices, 3 to UNIFORM_MAX (a triangle
+    or quad mesh of UNIFORM_MIN_POLYGONS or more), takes a path laid out for
+    them (uniform_polygons.py), which gives the same bits."""
+    corners = _uniform_count(offsets) if len(offsets) > UNIFORM_MIN_POLYGONS else 0
+    if 3 <= corners <= UNIFORM_MAX:
+        from halftone.uniform_polygons import project_uniform_polygons  # it builds on this module
 
-        screen = project_triangles(vertices, view, hidden)
+        screen = project_uniform_polygons(vertices, corners, view, hidden)
         if screen is not None:
             return screen
     return project_any_polygons(vertices, offsets, view, hidden)
@@ -476,11 +486,7 @@ def _planes(pts, offsets, uniform):
     # product is longer, take that instead.  (For a triangle they are the same.)
     short = (length <= FAN_CHECK_AREA * edges2) & (edges2 > 0) & (np.diff(offsets) > 3)
     for k in np.flatnonzero(short):
-        poly = pts[offsets[k]:offsets[k + 1]]
-        cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
-        cross_lengths = vector_lengths(cross[:, 0], cross[:, 1], cross[:, 2])
-        best = cross[np.argmax(cross_lengths)]
-        best_length = cross_lengths.max()
+        best, best_length = _longest_fan_cross(pts[offsets[k]:offsets[k + 1]])
         if best_length > length[k]:
             normal[k] = best
             length[k] = best_length
@@ -502,6 +508,15 @@ def _planes(pts, offsets, uniform):
     # For the edge-on test: the nearer of the centroid and that vertex.
     near_point = np.where((_dot_rows(centroid, centroid) < d2_min)[:, None], centroid, nearest)
     return unit, h, degenerate, near_point
+
+
+def _longest_fan_cross(poly: np.ndarray) -> tuple:
+    """The longest cross product of a fan over polygon poly (m, 3) from its
+    first vertex, and its length."""
+    cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
+    cross_lengths = vector_lengths(cross[:, 0], cross[:, 1], cross[:, 2])
+    best = int(np.argmax(cross_lengths))
+    return cross[best], cross_lengths[best]
 
 
 def _depth_planes(normals, h, view: View) -> np.ndarray:
