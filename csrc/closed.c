@@ -23,10 +23,11 @@ static const double FACING_MARGIN = 1e-9;
 typedef struct surface {
     double lo[3], hi[3];  /* bounding box                                    */
     double origin[3];     /* its first vertex, which volumes are taken from  */
-    double volume;        /* six times the enclosed volume, signed           */
-    double area;          /* twice the surface's area                        */
+    double volume;        /* six times the enclosed volume, signed, and      */
+    double area;          /* twice its area, both in units of 2^scale        */
     int32_t ok;           /* still a candidate                                */
-    int32_t pad;
+    int32_t scale;        /* its first face's size's power of two            */
+    double inverse;       /* 2^-scale                                         */
 } surface;
 
 typedef struct edge_record {
@@ -250,23 +251,42 @@ static int scale_of(const double *v)
     return e;
 }
 
-/* sqrt((a . a) (b . b)), the product of two lengths, without overflow or
- * underflow.  A face's normal has the units of an area: at coordinates of
- * 1e77 its square overflows, at 1e-77 it underflows.  Where the squares
- * are in a safe range the plain formula is used; elsewhere each vector is
- * first scaled by a power of two, which changes no bit but the exponent's,
- * so a scene scaled by a power of two hides the same faces (as
- * halftone/vectors.py does for the geometry).  b NULL: the length of a. */
-static double lengths_product(const double *a, const double *b)
+/* Squares of lengths in this range of powers of two are summed without
+ * overflow, and their products and square roots stay in range. */
+static int square_in_range(double v)
 {
-    static const double one[3] = {1, 0, 0};
-    if (!b) b = one;
-    const double aa = dot3(a, a), bb = dot3(b, b);
-    if (aa >= 0x1p-480 && aa <= 0x1p480 && bb >= 0x1p-480 && bb <= 0x1p480) return sqrt(aa * bb);
-    const int ea = scale_of(a), eb = scale_of(b);
-    const double sa[3] = {ldexp(a[0], -ea), ldexp(a[1], -ea), ldexp(a[2], -ea)};
-    const double sb[3] = {ldexp(b[0], -eb), ldexp(b[1], -eb), ldexp(b[2], -eb)};
-    return ldexp(sqrt(dot3(sa, sa) * dot3(sb, sb)), ea + eb);
+    return v >= 0x1p-480 && v <= 0x1p480;
+}
+
+/* The length of a, without overflow or underflow.  Where its square is in
+ * range the plain formula is used; elsewhere a is first scaled by a power
+ * of two, which changes no bit but the exponent's (as halftone/vectors.py
+ * does for the geometry). */
+static double length3(const double *a)
+{
+    const double aa = dot3(a, a);
+    if (square_in_range(aa)) return sqrt(aa);
+    const int e = scale_of(a);
+    const double sa[3] = {ldexp(a[0], -e), ldexp(a[1], -e), ldexp(a[2], -e)};
+    return ldexp(sqrt(dot3(sa, sa)), e);
+}
+
+/* Does a face of normal n point along `ray` (turned by `sign`, its surface's
+ * orientation), by more than FACING_MARGIN of their lengths?  A face's
+ * normal has the units of an area, so n . ray those of a volume: at
+ * coordinates of 1e77 the squares overflow, below 1e-100 the product
+ * underflows into noise.  Out of the safe range both vectors are first
+ * scaled by powers of two, which changes no bit of the answer, so a scene
+ * scaled by a power of two hides the same faces. */
+static int faces_along(const double *n, const double *ray, double sign)
+{
+    const double nn = dot3(n, n), rr = dot3(ray, ray);
+    if (square_in_range(nn) && square_in_range(rr))
+        return dot3(n, ray) * sign > FACING_MARGIN * sqrt(nn * rr);
+    const int en = scale_of(n), er = scale_of(ray);
+    const double sn[3] = {ldexp(n[0], -en), ldexp(n[1], -en), ldexp(n[2], -en)};
+    const double sr[3] = {ldexp(ray[0], -er), ldexp(ray[1], -er), ldexp(ray[2], -er)};
+    return dot3(sn, sr) * sign > FACING_MARGIN * sqrt(dot3(sn, sn) * dot3(sr, sr));
 }
 
 static void cross3(const double *a, const double *b, double *out)
@@ -277,17 +297,19 @@ static void cross3(const double *a, const double *b, double *out)
 }
 
 /* Twice the fan normal of face f, by its vertex order, from points relative
- * to `origin` (and, when `volume` is given, adds six times the signed volume
- * its fan spans with the origin). */
-static void fan(const double *xyz, int64_t b, int64_t e, const double *origin,
+ * to `origin` and scaled by `inverse`, a power of two (and, when `volume` is given, adds six
+ * times the signed volume its fan spans with the origin).  The scaling is
+ * exact, and keeps a volume, a product of three coordinates, in range for a
+ * surface of any size. */
+static void fan(const double *xyz, int64_t b, int64_t e, const double *origin, double inverse,
                 double *normal, double *volume)
 {
     double p0[3], p1[3], p2[3], n[3];
     normal[0] = normal[1] = normal[2] = 0;
-    for (int d = 0; d < 3; d++) p0[d] = xyz[3 * b + d] - origin[d];
-    for (int d = 0; d < 3; d++) p1[d] = xyz[3 * (b + 1) + d] - origin[d];
+    for (int d = 0; d < 3; d++) p0[d] = (xyz[3 * b + d] - origin[d]) * inverse;
+    for (int d = 0; d < 3; d++) p1[d] = (xyz[3 * (b + 1) + d] - origin[d]) * inverse;
     for (int64_t i = b + 2; i < e; i++) {
-        for (int d = 0; d < 3; d++) p2[d] = xyz[3 * i + d] - origin[d];
+        for (int d = 0; d < 3; d++) p2[d] = (xyz[3 * i + d] - origin[d]) * inverse;
         double u[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
         double v[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
         cross3(u, v, n);
@@ -351,9 +373,11 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
 
     /* The surfaces, numbered in the order of their first faces: a root face
      * comes before the rest of its surface (unite keeps the lower number),
-     * so surface[f] is set for it when its other faces ask.  Only as many
-     * records are touched as there are surfaces, which for a mesh is a few:
-     * the untouched pages of the scratch are never paged in. */
+     * so surface_of[r] is set when its other faces ask.  Only as many
+     * records are touched as there are surfaces, which for a mesh is a few,
+     * and not one a face.  A surface's scale is its first face's: in units
+     * of it its volume, whatever its size, is of the order of its number
+     * of faces. */
     int32_t n_surfaces = 0;
     for (int64_t f = 0; f < n; f++) {
         const int32_t r = find(parent, (int32_t)f);
@@ -361,11 +385,18 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
             surface *s = &surfaces[n_surfaces];
             s->ok = 1;
             s->volume = s->area = 0;
+            double size = 0;
             for (int d = 0; d < 3; d++) {
                 s->lo[d] = INFINITY;
                 s->hi[d] = -INFINITY;
                 s->origin[d] = xyz[3 * offsets[f] + d];
             }
+            for (int64_t i = offsets[f] + 1; i < offsets[f + 1]; i++)
+                for (int d = 0; d < 3; d++) size = fmax(size, fabs(xyz[3 * i + d] - s->origin[d]));
+            (void)frexp(size, &s->scale);
+            /* (not so far that 2^-scale leaves the range: a face of 1e-300) */
+            s->scale = s->scale < -1000 ? -1000 : (s->scale > 1000 ? 1000 : s->scale);
+            s->inverse = ldexp(1.0, -s->scale);
             surface_of[f] = n_surfaces++;
         } else {
             surface_of[f] = surface_of[r];
@@ -392,8 +423,8 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
                 if (p[d] > s->hi[d]) s->hi[d] = p[d];
             }
         }
-        fan(xyz, offsets[f], offsets[f + 1], s->origin, normal, &s->volume);
-        s->area += lengths_product(normal, NULL);
+        fan(xyz, offsets[f], offsets[f + 1], s->origin, s->inverse, normal, &s->volume);
+        s->area += length3(normal);
     }
     /* Too thin to trust: its mean thickness (volume over area) under
      * in->thickness of its size.  Faces back to back are a tie, not one in
@@ -402,8 +433,11 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     for (int32_t k = 0; k < n_surfaces; k++) {
         surface *s = &surfaces[k];
         double diagonal2 = 0;
-        for (int d = 0; d < 3; d++) diagonal2 += (s->hi[d] - s->lo[d]) * (s->hi[d] - s->lo[d]);
-        /* V / A > t d, with s->volume = 6 V and s->area = 2 A */
+        for (int d = 0; d < 3; d++) {
+            const double side = (s->hi[d] - s->lo[d]) * s->inverse;
+            diagonal2 += side * side;
+        }
+        /* V / A > t d, with s->volume = 6 V and s->area = 2 A, all three in units of 2^scale */
         if (!(fabs(s->volume) > 3 * s->area * in->thickness * sqrt(diagonal2))) s->ok = 0;
     }
 
@@ -414,11 +448,10 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         const surface *s = &surfaces[surface_of[f]];
         if (!s->ok) continue;
         const double *p0 = xyz + 3 * offsets[f];
-        fan(xyz, offsets[f], offsets[f + 1], p0, normal, NULL);
+        fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
         double ray[3];
         for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
-        const double facing = dot3(normal, ray) * (s->volume > 0 ? 1 : -1);
-        if (facing > FACING_MARGIN * lengths_product(normal, ray)) {
+        if (faces_along(normal, ray, s->volume > 0 ? 1 : -1)) {
             hidden[f] = 1;
             count++;
         }

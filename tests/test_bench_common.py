@@ -22,9 +22,9 @@ def runs_taking(monkeypatch):
 
 
 def test_short_runs_go_on_until_the_minimum_time(runs_taking):
-    calls = runs_taking(0.01)
+    calls = runs_taking(1 / 64)  # (sums of it are exact)
     _, best, runs = bc.repeat_best(lambda: 1, repeat=9, budget_s=1.0, min_time_s=0.25)
-    assert runs == len(calls) == 25 and best == {"wall": 0.01}
+    assert runs == len(calls) == 16 and best == {"wall": 1 / 64}
 
 
 def test_runs_stop_at_the_budget_before_the_repeats(runs_taking):

@@ -4,10 +4,13 @@ Scaling every coordinate by 2^k changes no bit of any quantity the geometry
 forms but its exponent, as long as none leaves the float range.  The
 squared lengths of normals (products of four coordinates) would: at
 2^325 (about 7e97: the scenes reach 2e99, under the limit of 1e100) they
-overflow, at 2^-300 they underflow.  halftone scales those vectors before squaring them
-(halftone/vectors.py, csrc/closed.c), so such scenes must give exactly the
-pictures of the same scene at unit size: nothing dropped as a line, no
-back face kept or lost, no polygon left unchecked for planarity.
+overflow, at 2^-300 they underflow, and at 2^-450 (about 3e-136) so do a
+closed surface's volume and a face's normal against its ray (products of
+three).  halftone scales those vectors by powers of two before it
+multiplies them (halftone/vectors.py, csrc/closed.c), so such scenes must
+give exactly the pictures of the same scene at unit size: nothing dropped
+as a line, no back face kept or lost, no polygon left unchecked for
+planarity.
 """
 from __future__ import annotations
 
@@ -23,7 +26,7 @@ from halftone.scene import parse_scene
 
 from random_scenes import random_scene
 
-FACTORS = (2.0 ** 325, 2.0 ** -300)
+FACTORS = (2.0 ** 325, 2.0 ** -300, 2.0 ** -450)
 
 
 def _scaled(scene: dict, factor: float) -> dict:
@@ -52,7 +55,7 @@ def _assert_same_picture(a, b):
         assert a.stats[key] == b.stats[key], key
 
 
-@pytest.mark.parametrize("factor", FACTORS, ids=["2^325", "2^-300"])
+@pytest.mark.parametrize("factor", FACTORS, ids=["2^325", "2^-300", "2^-450"])
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
 @pytest.mark.parametrize("seed", range(3))
 def test_random_scenes_scaled_by_a_power_of_two_give_the_same_picture(seed, projection, factor):
@@ -61,7 +64,7 @@ def test_random_scenes_scaled_by_a_power_of_two_give_the_same_picture(seed, proj
     _assert_same_picture(_render(_scaled(scene, factor)), unit)
 
 
-@pytest.mark.parametrize("factor", FACTORS, ids=["2^325", "2^-300"])
+@pytest.mark.parametrize("factor", FACTORS, ids=["2^325", "2^-300", "2^-450"])
 def test_a_closed_mesh_scaled_by_a_power_of_two_hides_the_same_back_faces(factor):
     scene = bench_scenes.flat_colors(bench_scenes.mesh_1k(64, 48))
     unit = _render(scene, mode="flat")
@@ -69,7 +72,7 @@ def test_a_closed_mesh_scaled_by_a_power_of_two_hides_the_same_back_faces(factor
     _assert_same_picture(_render(_scaled(scene, factor), mode="flat"), unit)
 
 
-@pytest.mark.parametrize("factor", FACTORS, ids=["2^325", "2^-300"])
+@pytest.mark.parametrize("factor", FACTORS, ids=["2^325", "2^-300", "2^-450"])
 @pytest.mark.parametrize("aa", [2, "exact"])
 def test_anti_aliased_pictures_scaled_by_a_power_of_two_are_the_same(factor, aa):
     scene = random_scene(411, n_polygons=60, width=48, height=40)

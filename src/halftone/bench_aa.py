@@ -698,7 +698,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--min-time", type=float, default=0.25,
                     help="seconds a setting's runs go on for at least, past "
                          "--repeat, every renderer alike (default 0.25; at "
-                         f"most {bc.MAX_RUNS} runs)")
+                         f"most {bc.MAX_RUNS} runs, and --budget stops them first)")
     ap.add_argument("--timeout", type=float, default=10.0,
                     help="stop a halftone run after this many seconds "
                          "(default 10)")
