@@ -1,8 +1,9 @@
 """Materials, modes, atmosphere and output keys (materials.py, modes.py, atmosphere.py): parsing and errors."""
+import numpy as np
 import pytest
 
 from halftone.errors import SceneError
-from halftone.materials import Material
+from halftone.materials import Material, distinct
 from halftone.scene import parse_scene
 
 TRI = {"vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]]}
@@ -78,3 +79,11 @@ def test_colours_of_the_new_keys_decide_gray_or_colour():
     assert not parse_scene({"polygons": [TRI], "atmosphere": {"density": [0.1, 0.2, 0.3]}}).is_gray
     assert not parse_scene({"polygons": [TRI], "overlay": [{"text": "a", "at": [0, 0, 0], "color": [1, 0, 0]}]}).is_gray
     assert parse_scene({"polygons": [TRI], "mode": "lines", "lines": {"color": 0.2}}).is_gray
+
+
+def test_distinct_is_numpys_unique_for_small_codes():
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 5, 1000):
+        for dtype in (np.int8, np.int32, np.int64):
+            values = rng.integers(0, 7, n).astype(dtype)
+            assert np.array_equal(distinct(values), np.unique(values))

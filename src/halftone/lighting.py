@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from halftone.camera import ScreenPolygons
-from halftone.materials import FALLOFFS, HIGHLIGHTS, MaterialTable
+from halftone.materials import FALLOFFS, HIGHLIGHTS, MaterialTable, distinct
 from halftone.scene import Scene
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])   # Rec. 709, for linear values
@@ -303,7 +303,7 @@ class LightingModel:
         u_pix = self.u[poly]
         any_u = bool(np.any(u_pix != 1))
         codes = self.falloff[poly]
-        present = np.unique(codes) if self.point_lights else ()
+        present = distinct(codes) if self.point_lights else ()
         for j, (position, weight) in enumerate(self.point_lights):
             dx, dy, dz = x - position[0], y - position[1], z - position[2]
             distance = np.sqrt((dx ** 2 + dy ** 2) + dz ** 2)

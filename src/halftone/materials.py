@@ -101,12 +101,21 @@ class MaterialTable:
 
     def any(self, predicate) -> bool:
         """Whether some polygon's material satisfies ``predicate(material)``."""
-        used = np.unique(self.index)
-        return any(predicate(self.entries[i]) for i in used)
+        return any(predicate(self.entries[i]) for i in distinct(self.index))
 
     def used(self) -> list:
         """The materials some polygon has."""
-        return [self.entries[i] for i in np.unique(self.index)]
+        return [self.entries[i] for i in distinct(self.index)]
+
+
+def distinct(values: np.ndarray) -> np.ndarray:
+    """np.unique of small non-negative integers (material numbers, codes),
+    sorted.  Not np.unique itself: its first call in a process imports
+    numpy.ma, some 9 ms of every render's start."""
+    values = np.asarray(values)
+    if not len(values):
+        return values.astype(np.intp)
+    return np.flatnonzero(np.bincount(values.ravel().astype(np.intp, copy=False)))
 
 
 def uniform_table(material: Material, n: int) -> MaterialTable:

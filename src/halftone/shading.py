@@ -164,10 +164,10 @@ def _overlay(scene, screen, kernel_ids, image, channels, mode) -> dict:
 
 
 def _names(codes: np.ndarray, kind: str) -> set:
-    from halftone.materials import FALLOFFS, HIGHLIGHTS
+    from halftone.materials import FALLOFFS, HIGHLIGHTS, distinct
 
     names = FALLOFFS if kind == "falloff" else HIGHLIGHTS
-    return {names[c] for c in np.unique(codes)}
+    return {names[c] for c in distinct(codes)}
 
 
 def _dot(vectors: np.ndarray, v: np.ndarray) -> np.ndarray:
