@@ -376,8 +376,8 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
      * so surface_of[r] is set when its other faces ask.  Only as many
      * records are touched as there are surfaces, which for a mesh is a few,
      * and not one a face.  A surface's scale is its first face's: in units
-     * of it its volume, whatever its size, is of the order of its number
-     * of faces. */
+     * of it a mesh's volume, whatever its size, stays far inside the float
+     * range (unless that face is some 1e-100 of the surface: see below). */
     int32_t n_surfaces = 0;
     for (int64_t f = 0; f < n; f++) {
         const int32_t r = find(parent, (int32_t)f);
@@ -437,8 +437,13 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
             const double side = (s->hi[d] - s->lo[d]) * s->inverse;
             diagonal2 += side * side;
         }
-        /* V / A > t d, with s->volume = 6 V and s->area = 2 A, all three in units of 2^scale */
-        if (!(fabs(s->volume) > 3 * s->area * in->thickness * sqrt(diagonal2))) s->ok = 0;
+        /* V / A > t d, with s->volume = 6 V and s->area = 2 A, all three in units of 2^scale.
+         * A sum that left the range (a first face 1e-100 of its surface,
+         * whose units make the others' volumes overflow) has lost its sign:
+         * such a surface keeps its back faces. */
+        if (!isfinite(s->volume) || !isfinite(s->area)
+            || !(fabs(s->volume) > 3 * s->area * in->thickness * sqrt(diagonal2)))
+            s->ok = 0;
     }
 
     /* Back faces: the normal, turned by the surface's orientation to point

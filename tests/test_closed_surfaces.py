@@ -8,6 +8,7 @@ against the brute-force reference.
 import numpy as np
 import pytest
 
+from halftone import kernel
 from halftone.bench_scenes import torus_mesh
 from halftone.camera import make_view
 from halftone.closed_surfaces import hidden_back_faces
@@ -235,3 +236,49 @@ def test_faces_back_to_back_that_leave_their_plane_are_flat_still():
     data = scene_of([quad[::-1], quad, cube((2, 0, 0))[0], cube((2, 0, 0))[1]])
     assert not hidden(data).any()
     assert_same_picture(data)
+
+
+def test_a_surface_whose_first_face_is_tiny_keeps_its_front_faces():
+    # A closed U-shaped prism of unit size, one corner cut off by a triangle
+    # 1.7e-103 across, which comes first (a case a review found).  Volumes
+    # are summed in units of the first face's size, in which the others'
+    # overflow: the sum has lost its sign, and the surface must keep its
+    # back faces rather than hide its front ones.
+    height, base, wall, depth, cut = 1.0, 0.05, 0.05, 1.5, 0.75 * 2.0 ** -341
+    outline = [(0, 0), (1, 0), (1, height), (1 - wall, height), (1 - wall, base), (wall, base),
+               (wall, height), (0, height)]  # counter-clockwise in (x, z)
+
+    def at(p, y):
+        return (float(p[0]), float(y), float(p[1]))
+
+    front = [at(p, 0) for p in outline][::-1]
+    back = [at(p, depth) for p in outline]
+    sides = [[at(a, 0), at(c, 0), at(c, depth), at(a, depth)]
+             for a, c in zip(outline, outline[1:] + outline[:1])]
+    faces = [front, back] + sides
+    corner, tiny_edges = (0.0, 0.0, 0.0), []
+    for face in faces:
+        if corner in face:
+            i = face.index(corner)
+            towards_before = tuple(float(v) for v in np.sign(face[i - 1]) * cut)
+            towards_after = tuple(float(v) for v in np.sign(face[(i + 1) % len(face)]) * cut)
+            face[i:i + 1] = [towards_before, towards_after]
+            tiny_edges.append((towards_after, towards_before))  # the tiny face runs it the other way
+    tiny = list(tiny_edges[0])
+    while len(tiny) < 3:
+        tiny.append(next(c for a, c in tiny_edges if a == tiny[-1] and c != tiny[0]))
+    polygons = [tiny, sides[3]] + [f for f in faces if f is not sides[3]]
+    vertices = np.array([p for f in polygons for p in f])
+    offsets = np.cumsum([0] + [len(f) for f in polygons]).astype(np.int64)
+    eye = np.array([3.0, -4.0, 2.5])
+    forward = np.array([0.5, 0.75, 0.5]) - eye
+    forward /= np.linalg.norm(forward)
+
+    # The faces that face the eye, by the true orientation (a plain volume sum).
+    volume = sum(np.dot(p[0], np.cross(p[i], p[i + 1])) for p in map(np.array, polygons)
+                 for i in range(1, len(p) - 1))
+    hidden = kernel.hidden_back_faces(vertices, offsets, eye, forward, True, 0.001)
+    for k, face in enumerate(polygons):
+        p = np.array(face)
+        normal = sum(np.cross(p[i] - p[0], p[i + 1] - p[0]) for i in range(1, len(p) - 1))
+        assert not (hidden[k] and np.sign(volume) * np.dot(normal, p[0] - eye) < 0), f"front face {k} hidden"
