@@ -114,6 +114,15 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
 {
     const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size;
     const int exact = c->aa == HT_AA_EXACT;
+    if (!exact && size <= sample) {
+        /* One sample: what classifying against its point and testing the
+         * front surrounder would end in, directly (the nearest polygon
+         * whose winding number there is not zero, ties to the lower
+         * number), without a box and a relation per candidate first. */
+        c->tests += n;
+        add(c, seen_at(c, cand, surrounds, n, cx, cy, NULL), size * size);
+        return;
+    }
     /* the square its samples span; exact areas: all of it */
     const double h = exact ? 0.5 * size : 0.5 * size - 0.5 * sample;
     int32_t *sub = c->stack + (size_t)depth * c->n_polygons;

@@ -326,3 +326,19 @@ def test_more_fragments_than_the_first_room_are_kept(threads):
     if threads > 1:
         one = render(parse_scene(d), RenderOptions(aa="exact", threads=1))
         assert np.array_equal(one.image, result.image)
+
+
+@pytest.mark.parametrize("seed,projection", [(2, "perspective"), (9, "orthographic"), (5, "perspective")])
+def test_aa_n_is_the_average_of_the_reference_at_the_same_sub_pixel_centres(seed, projection):
+    # --aa N samples the 2^N x 2^N sub-pixel centres of the pixels that hold
+    # an edge and shades the rest once: the picture is the brute-force
+    # caster's at those centres, averaged (a centre on an edge or at a depth
+    # tie could be decided otherwise; these scenes have none).
+    d = _flat_random_scene(seed, projection)
+    scene = parse_scene(d)
+    for aa in (1, 2):
+        want = _reference_flat(d, samples=2 ** aa)
+        for method in METHODS:
+            got = render(scene, RenderOptions(aa=aa, method=method)).image
+            off = np.abs(got - want).max(axis=2) > 1e-12
+            assert not off.any(), (aa, method, np.argwhere(off)[:5])
