@@ -507,11 +507,14 @@ enum { CLIP_ROOM = 2 * SIMPLE_MAX_VERTICES + 8 };
 static int clip_line(const double *in, int m, double *out,
                      double ax, double ay, double bx, double by, double side)
 {
+    if (m > CLIP_ROOM) return -1;
+    double d[CLIP_ROOM];  /* each vertex's side, once: every vertex is the end of two edges */
+    for (int i = 0; i < m; i++) d[i] = side * orient(ax, ay, bx, by, in[2 * i], in[2 * i + 1]);
     int k = 0;
     for (int i = 0; i < m; i++) {
-        const double *p = in + 2 * i, *q = in + 2 * (i + 1 < m ? i + 1 : 0);
-        const double dp = side * orient(ax, ay, bx, by, p[0], p[1]);
-        const double dq = side * orient(ax, ay, bx, by, q[0], q[1]);
+        const int j = i + 1 < m ? i + 1 : 0;
+        const double *p = in + 2 * i, *q = in + 2 * j;
+        const double dp = d[i], dq = d[j];
         if (k + 2 > CLIP_ROOM) return -1;
         if (dp >= 0) {
             out[2 * k] = p[0];
