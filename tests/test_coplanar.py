@@ -12,7 +12,7 @@ from halftone.camera import _share_coplanar_planes, _stable_argsort
 def test_the_fast_stable_argsort_gives_numpys_stable_order(seed):
     rng = np.random.default_rng(seed)
     for _ in range(500):
-        n = int(rng.integers(0, 80))
+        n = int(rng.integers(0, 80)) if rng.random() < 0.5 else int(rng.integers(500, 3000))
         values = rng.integers(0, 6, n).astype(float)  # many ties
         for special, share in ((np.nan, 0.1), (-0.0, 0.1), (0.0, 0.05), (np.inf, 0.05), (-np.inf, 0.05)):
             values[rng.random(n) < share] = special

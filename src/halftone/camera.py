@@ -361,13 +361,19 @@ def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarr
     return planes[label]
 
 
+_STABLE_SORT_BELOW = 512
+
+
 def _stable_argsort(values: np.ndarray) -> np.ndarray:
     """np.argsort(values, kind="stable"), several times faster.
 
     numpy's quicksort is vectorized (x86-simd-sort) and its stable sort is
     not; the two orders differ only within runs of equal values (or of
-    NaNs), which are put back in index order here.
+    NaNs), which are put back in index order here.  (Below some hundreds of
+    values the stable sort is the faster.)
     """
+    if len(values) < _STABLE_SORT_BELOW:
+        return np.argsort(values, kind="stable")
     order = np.argsort(values)
     ranked = values[order]
     same = ranked[1:] == ranked[:-1]
