@@ -297,10 +297,10 @@ static void cross3(const double *a, const double *b, double *out)
 }
 
 /* Twice the fan normal of face f, by its vertex order, from points relative
- * to `origin` and scaled by `inverse`, a power of two (and, when `volume` is given, adds six
- * times the signed volume its fan spans with the origin).  The scaling is
- * exact, and keeps a volume, a product of three coordinates, in range for a
- * surface of any size. */
+ * to `origin` and scaled by `inverse`, a power of two (and, when `volume` is
+ * given, adds six times the signed volume its fan spans with the origin).
+ * The scaling is exact, and keeps a volume, a product of three coordinates,
+ * in range for a surface of any size. */
 static void fan(const double *xyz, int64_t b, int64_t e, const double *origin, double inverse,
                 double *normal, double *volume)
 {
