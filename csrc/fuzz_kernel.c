@@ -7,7 +7,8 @@
  * setting, and out-of-range ones), scratch and output sizes (exact, one
  * short), then ht_scan on what came back and on a hand-made display file, and
  * ht_classify and ht_winding with any polygon number, and
- * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra.  The kernel must return
+ * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra, and
+ * ht_project on them from any camera.  The kernel must return
  * a status, never crash, hang or read out of bounds (every buffer is a
  * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
  * and an HT_OK display file must scan to ids in -1 .. n_polygons - 1.
@@ -288,6 +289,84 @@ static void back_faces(reader *r, const double *xy, const int64_t *offsets, int6
     check_back_faces(&in);
 }
 
+/* ht_project on the polygons lifted to 3-D, from any camera: what it
+ * keeps and what it counts out must add up, in order and in bounds. */
+static void project_polygons(reader *r, const double *xy, const int64_t *offsets, int64_t n, int64_t nv,
+                             int32_t side, int hostile)
+{
+    ht_view view;
+    memset(&view, 0, sizeof view);
+    const int sensible = take(r, 1) % 4 != 3;  /* a camera that sees the polygons, or any */
+    for (int d = 0; d < 3; d++) view.eye[d] = sensible ? (d == 2 ? 3.0 : 0.5) : take_double(r, side, hostile);
+    const int upright = take(r, 1) % 2;  /* view depths exact: ties everywhere */
+    for (int d = 0; d < 9; d++) {
+        const double axis = d == 0 || d == 4 ? 1.0 : d == 8 ? -1.0 : 0.0;
+        view.basis[d] = !sensible ? take_double(r, side, 0) / side
+                      : upright ? axis : axis + 0.1 * fmod(take_double(r, side, 0) / side, 1.0);
+    }
+    view.near = take(r, 1) % 4 ? 0.5 : take_double(r, side, hostile);
+    view.width = side, view.height = 1 + (int32_t)(take(r, 1) % MAX_SIDE);
+    view.perspective = (int32_t)(take(r, 1) & 1);
+    if (sensible) {  /* the view plane's [-1, 1] square on the image */
+        view.ax = 2.0 / view.width, view.bx = -1.0, view.ay = -2.0 / view.height, view.by = 1.0;
+    } else {
+        view.ax = take_double(r, side, 0) / side, view.bx = take_double(r, side, 0) / side;
+        view.ay = take_double(r, side, 0) / side, view.by = take_double(r, side, 0) / side;
+    }
+
+    double *points = xmalloc((size_t)nv * 3 * sizeof *points);
+    for (int64_t i = 0; i < nv; i++) {
+        points[3 * i] = xy[2 * i] / side;
+        points[3 * i + 1] = xy[2 * i + 1] / side;
+        points[3 * i + 2] = take(r, 1) % 3 == 1 ? view.eye[2] - 0.5 : take_double(r, side, hostile) / side;
+    }
+    uint8_t *hidden = xmalloc((size_t)n + 1);
+    for (int64_t k = 0; k < n; k++) hidden[k] = take(r, 1) % 5 == 0;
+    const size_t size = ht_project_scratch_size(offsets, n, nv);
+    const uint8_t room = (uint8_t)take(r, 1);
+    const int64_t capacity = room % 4 == 1 ? (int64_t)(room >> 2) : 2 * nv + 2;  /* sometimes too little */
+    ht_projection out;
+    memset(&out, 0, sizeof out);
+    out.xy = xmalloc((size_t)capacity * 2 * sizeof *out.xy);
+    out.xy_capacity = capacity;
+    out.offsets = xmalloc((size_t)(n + 1) * sizeof *out.offsets);
+    out.planes = xmalloc((size_t)n * 3 * sizeof *out.planes);
+    out.normals = xmalloc((size_t)n * 3 * sizeof *out.normals);
+    out.h = xmalloc((size_t)n * sizeof *out.h);
+    out.source = xmalloc((size_t)n * sizeof *out.source);
+    void *scratch = xmalloc(size);
+    const uint8_t *flags = take(r, 1) % 2 ? hidden : NULL;
+    const int status = ht_project(points, nv, offsets, n, flags, &view, scratch, size, &out);
+    if (status < HT_OK || status > HT_ERR_TILING) fail("ht_project: status out of range");
+    if (size == 0 && status == HT_OK && n > 0) fail("ht_project accepted offsets ht_project_scratch_size refused");
+    if (status == HT_OK) {
+        if (out.n_polygons + out.dropped + out.culled_behind + out.culled_outside + out.culled_hidden != n)
+            fail("ht_project: polygons kept and left out do not add up");
+        if (out.offsets[0] != 0 || out.offsets[out.n_polygons] != out.n_vertices || out.n_vertices > capacity)
+            fail("ht_project: offsets out of bounds");
+        for (int64_t k = 0; k < out.n_polygons; k++) {
+            if (out.offsets[k + 1] - out.offsets[k] < 3) fail("ht_project: a polygon under 3 points");
+            if (out.source[k] < 0 || out.source[k] >= n || (k > 0 && out.source[k] <= out.source[k - 1]))
+                fail("ht_project: source numbers out of order");
+            if (flags && flags[out.source[k]]) fail("ht_project kept a hidden polygon");
+            for (int d = 0; d < 3; d++)
+                if (!isfinite(out.planes[3 * k + d])) fail("ht_project: a plane not finite");
+        }
+    }
+    if (size > 1 && status != HT_ERR_NONFINITE
+        && ht_project(points, nv, offsets, n, flags, &view, scratch, size - 1, &out) != HT_ERR_SCRATCH)
+        fail("ht_project took too little scratch");
+    free(scratch);
+    free(out.source);
+    free(out.h);
+    free(out.normals);
+    free(out.planes);
+    free(out.offsets);
+    free(out.xy);
+    free(hidden);
+    free(points);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     reader r = {data, size, 0};
@@ -421,6 +500,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
 
     back_faces(&r, xy, offsets, n, nv, side, hostile);
+    project_polygons(&r, xy, offsets, n, nv, side, hostile);
     scan_made_up(&r);
     free(planes);
     free(xy);

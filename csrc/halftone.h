@@ -240,6 +240,46 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices);
 int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
                          uint8_t *hidden, int64_t *n_hidden);
 
+/* A camera's view of the world (camera.py's View), for ht_project. */
+typedef struct ht_view {
+    double eye[3];
+    double basis[9];           /* rows r, u, f: view coordinates are (p - eye) . row */
+    double near;               /* only zv > near is seen                    */
+    double ax, bx, ay, by;     /* view plane p = ax*sx + bx, q = ay*sy + by  */
+    int32_t width, height;     /* the image, in pixels                      */
+    int32_t perspective;       /* 1: p = xv/zv, q = yv/zv; 0: p = xv, q = yv */
+} ht_view;
+
+/* ht_project's output: caller-allocated arrays, room for every polygon. */
+typedef struct ht_projection {
+    double *xy;                /* [xy_capacity][2] screen points            */
+    int64_t xy_capacity;       /* too small: HT_ERR_CAPACITY; a polygon cut at
+                                  the near plane can gain half its points    */
+    int64_t *offsets;          /* [n_polygons + 1]                           */
+    double *planes;            /* [n_polygons][3] depth key coefficients     */
+    double *normals;           /* [n_polygons][3] unit normals, view space   */
+    double *h;                 /* [n_polygons] plane offsets: normal . X = h */
+    int64_t *source;           /* [n_polygons] input number of each one kept */
+    int64_t n_polygons;        /* polygons written                          */
+    int64_t n_vertices;
+    int64_t dropped;           /* no area, edge-on, or a key that overflowed */
+    int64_t culled_behind;     /* wholly behind the near plane              */
+    int64_t culled_outside;    /* wholly off the image                      */
+    int64_t culled_hidden;     /* marked hidden by the caller               */
+} ht_projection;
+
+/* Bytes of scratch ht_project needs for these polygons; 0 when offsets do
+ * not run from 0 to n_vertices or a polygon has under 3 points. */
+size_t ht_project_scratch_size(const int64_t *offsets, int64_t n_polygons, int64_t n_vertices);
+
+/* World polygons (points [n_vertices][3], offsets as for ht_polygons) to
+ * screen polygons with depth planes, leaving out those marked in hidden
+ * (NULL: none), those behind the near plane, off the image or with no area,
+ * and cutting those that cross the near plane (project.c). */
+int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets, int64_t n_polygons,
+               const uint8_t *hidden, const ht_view *view,
+               void *scratch, size_t scratch_size, ht_projection *out);
+
 /* Memory at p (bytes) that the caller will fill only in part, such as a
  * display file sized for a record per pixel: ask the system for ordinary
  * pages there.  numpy asks Linux for huge pages on large arrays, and a huge

@@ -20,18 +20,10 @@ from typing import Optional
 
 import numpy as np
 
+from halftone import kernel
 from halftone.kernel import KernelPolygons
 from halftone.scene import Camera
-from halftone.vectors import vector_lengths
 
-# A polygon with twice its area below this fraction of the sum of its squared
-# edge lengths has collinear or repeated points only; one whose plane passes
-# within this fraction of its distance from the eye (perspective), or whose
-# normal is within this sine of square to the view (orthographic), is
-# edge-on.  Both project to no area.
-DEGENERATE_AREA = 1e-12
-# Below this fraction, Newell's normal is checked against the fan's (see _planes).
-FAN_CHECK_AREA = 1e-2
 # Polygons whose depths agree within this fraction at all their vertices are
 # taken to lie in one plane and share its depth key (see _share_coplanar_planes);
 # the candidates are those whose scaled key coefficients agree within the
@@ -39,7 +31,6 @@ FAN_CHECK_AREA = 1e-2
 COPLANAR_TOLERANCE = 1e-10
 _COPLANAR_WINDOW = 1e-8
 _COPLANAR_NEIGHBOURS = 8
-EDGE_ON_SINE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -95,40 +86,6 @@ class View:
             out[:, 1] = q
         out[:, 2] = zv
         return out
-
-
-def _uniform_count(offsets: np.ndarray) -> int:
-    """The number of vertices every polygon has, or 0 if they differ."""
-    n = len(offsets) - 1
-    if n < 1:
-        return 0
-    k = int(offsets[1] - offsets[0])
-    return k if k > 0 and int(offsets[-1]) == n * k and np.all(np.diff(offsets) == k) else 0
-
-
-#: Up to this many vertices in every polygon, _per_polygon sums column by
-#: column (and a scene of such polygons takes uniform_polygons.py).
-UNIFORM_MAX = 8
-#: From this many polygons on: below, its loops over corners cost more than
-#: its layout saves (measured on the benchmark's scenes of 6 to 49).
-UNIFORM_MIN_POLYGONS = 128
-
-
-def _per_polygon(ufunc, values: np.ndarray, offsets: np.ndarray, uniform: int) -> np.ndarray:
-    """``ufunc`` over each polygon's run of ``values`` (offsets as the kernel's).
-
-    When every polygon has the same number of vertices, ``uniform`` (a triangle or quad
-    mesh: ``_uniform_count``) the runs are the columns of a reshaped array,
-    combined a column at a time, ((a + b) + c) + ...: several times faster
-    than reduceat (whose order of summing is its own; this one is written
-    out, and elementwise, so the same on every machine)."""
-    if 0 < uniform <= UNIFORM_MAX:
-        rows = values.reshape((len(offsets) - 1, uniform) + values.shape[1:])
-        out = ufunc(rows[:, 0], rows[:, 1]) if uniform > 1 else rows[:, 0].copy()
-        for j in range(2, uniform):
-            ufunc(out, rows[:, j], out=out)
-        return out
-    return ufunc.reduceat(values, offsets[:-1], axis=0)
 
 
 def _rotate(d: np.ndarray, basis: np.ndarray) -> np.ndarray:
@@ -201,106 +158,38 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
 
     ``hidden`` (bool (n,)) marks polygons known to be hidden from the eye
     (closed_surfaces.hidden_back_faces), which are left out before any work.
-    A scene whose polygons all have k vertices, 3 to UNIFORM_MAX (a triangle
-    or quad mesh of UNIFORM_MIN_POLYGONS or more), takes a path laid out for
-    them (uniform_polygons.py), which gives the same bits."""
-    corners = _uniform_count(offsets) if len(offsets) > UNIFORM_MIN_POLYGONS else 0
-    if 3 <= corners <= UNIFORM_MAX:
-        from halftone.uniform_polygons import project_uniform_polygons  # it builds on this module
+    The arithmetic is in C (csrc/project.c), a polygon at a time:
 
-        screen = project_uniform_polygons(vertices, corners, view, hidden)
-        if screen is not None:
-            return screen
-    return project_any_polygons(vertices, offsets, view, hidden)
+    - its vertices to view space; left out if wholly behind the near plane
+      (``zv <= near`` at every vertex), cut at ``zv = near`` if it crosses
+      it (Sutherland-Hodgman, each crossing interpolated from the end nearer
+      the plane, so that two polygons sharing an edge are cut at one point);
+    - its unit normal by Newell's method, or, where that is under 1e-2 of
+      the sum of squared edge lengths (an outline crossing itself cancels
+      it), the fan's longest cross product if that is longer; dropped as a
+      line if the normal is under 1e-12 of that sum;
+    - its plane offset h from its vertex nearest the eye (a floor reaching
+      far away would lose at its centroid the digits that matter near the
+      eye); dropped as edge-on if the plane passes the eye within 1e-12 of
+      the distance to the nearer of its centroid and that vertex
+      (perspective), or its normal is within a sine of 1e-12 of square to
+      the view (orthographic);
+    - projected; left out if wholly off the image;
+    - its depth key coefficients; dropped if they overflow.
 
-
-def project_any_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
-                         hidden: Optional[np.ndarray] = None) -> ScreenPolygons:
-    """project_polygons for polygons of any number of vertices, cut at the near plane."""
-    counts = np.diff(offsets)
-    culled_hidden = 0
-    shown = None  # scene index of each polygon kept, when some were hidden
-    if hidden is not None and hidden.any():
-        culled_hidden = int(np.count_nonzero(hidden))
-        shown = np.flatnonzero(~hidden)
-        vertices = np.asarray(vertices)[np.repeat(~hidden, counts)]
-        counts = counts[shown]
-        offsets = np.zeros(len(counts) + 1, dtype=np.int64)
-        np.cumsum(counts, out=offsets[1:])
-    n = len(offsets) - 1
-    uniform = _uniform_count(offsets)
-    pts = view.to_view(vertices)
-    near = view.near
-
-    # Clip against the near plane: most polygons are wholly in front or behind.
-    if n:
-        zv = pts[:, 2]
-        z_min = _per_polygon(np.minimum, zv, offsets, uniform)
-        z_max = _per_polygon(np.maximum, zv, offsets, uniform)
-    else:
-        z_min = z_max = np.zeros(0)
-    behind = z_max <= near  # seen only where zv > near: a polygon on the near plane is not
-    crossing = ~behind & (z_min < near)
-    new_counts = np.where(behind, 0, counts)
-    clipped = {}
-    for k in np.flatnonzero(crossing):
-        poly = _clip_near(pts[offsets[k]:offsets[k + 1]], near)
-        clipped[k] = poly
-        new_counts[k] = len(poly) if len(poly) >= 3 else 0
-    culled_behind = int(np.count_nonzero(new_counts == 0))
-    pts, offsets, keep = _rebuild(pts, offsets, counts, new_counts, clipped)
-    if clipped:  # the cut polygons' counts changed
-        uniform = _uniform_count(offsets)
-    source_index = np.flatnonzero(keep) if shown is None else shown[keep]
-
-    normals, h, degenerate, near_point = _planes(pts, offsets, uniform)
-    if view.perspective:
-        # The eye in the polygon's plane: its distance to the plane against its
-        # distance to the polygon's nearest part (not its centroid: a polygon
-        # reaching far away is still seen face-on near the eye).
-        edge_on = np.abs(h) <= EDGE_ON_SINE * np.sqrt(_dot_rows(near_point, near_point))
-    else:
-        edge_on = np.abs(normals[:, 2]) <= EDGE_ON_SINE
-    flat = degenerate | edge_on
-    dropped = int(np.count_nonzero(flat))
-
-    xy = view.project(pts)
-    # Wholly off the image: never seen, so never given to the kernel.
-    if len(source_index):
-        x_min = _per_polygon(np.minimum, xy[:, 0], offsets, uniform)
-        x_max = _per_polygon(np.maximum, xy[:, 0], offsets, uniform)
-        y_min = _per_polygon(np.minimum, xy[:, 1], offsets, uniform)
-        y_max = _per_polygon(np.maximum, xy[:, 1], offsets, uniform)
-        outside = (x_max < 0) | (x_min > view.width) | (y_max < 0) | (y_min > view.height)
-    else:
-        outside = np.zeros(0, dtype=bool)
-    outside &= ~flat
-    culled_outside = int(np.count_nonzero(outside))
-
-    use = ~(flat | outside)
-    if not use.all():
-        counts_now = np.diff(offsets)
-        xy_keep = np.repeat(use, counts_now)
-        xy = xy[xy_keep]
-        offsets = np.concatenate([[0], np.cumsum(counts_now[use])]).astype(np.int64)
-        normals, h, source_index = normals[use], h[use], source_index[use]
-
-    planes = _depth_planes(normals, h, view)
-    with np.errstate(all="ignore"):
-        finite = np.isfinite(planes).all(axis=1)
-    if not finite.all():  # a plane so nearly edge-on that its key overflowed
-        dropped += int(np.count_nonzero(~finite))
-        counts_now = np.diff(offsets)
-        xy = xy[np.repeat(finite, counts_now)]
-        offsets = np.concatenate([[0], np.cumsum(counts_now[finite])]).astype(np.int64)
-        normals, h, planes, source_index = normals[finite], h[finite], planes[finite], source_index[finite]
-    planes = _share_coplanar_planes(planes, xy, offsets, view.width, view.height)
-
+    Sums run over a polygon's vertices in order from the first; lengths of
+    normals are taken without overflow or underflow (vectors.vector_lengths).
+    Then polygons in one plane are given one depth plane
+    (_share_coplanar_planes).  tests/projection_reference.py is the same in
+    numpy.
+    """
+    p = kernel.project(vertices, offsets, view, hidden)
+    planes = _share_coplanar_planes(p.planes, p.xy, p.offsets, view.width, view.height)
     return ScreenPolygons(
-        kernel=KernelPolygons(xy=np.ascontiguousarray(xy), offsets=offsets, planes=planes),
-        source_index=source_index, normals=normals, plane_h=h, view=view,
-        dropped=dropped, culled_behind=culled_behind, culled_outside=culled_outside,
-        culled_hidden=culled_hidden)
+        kernel=KernelPolygons(xy=p.xy, offsets=p.offsets, planes=planes),
+        source_index=p.source, normals=p.normals, plane_h=p.h, view=view,
+        dropped=p.dropped, culled_behind=p.culled_behind, culled_outside=p.culled_outside,
+        culled_hidden=p.culled_hidden)
 
 
 def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarray,
@@ -406,137 +295,3 @@ def _same_plane_at_vertices(pairs, planes, xy, offsets) -> np.ndarray:
         bad = np.abs(key_k - key_o) > COPLANAR_TOLERANCE * np.maximum(np.abs(key_k), np.abs(key_o))
         ok &= np.add.reduceat(bad, np.concatenate([[0], np.cumsum(n_v)[:-1]])) == 0
     return ok
-
-
-def _clip_near(poly: np.ndarray, near: float) -> np.ndarray:
-    """Sutherland-Hodgman against zv >= near, for one polygon (m, 3)."""
-    out = []
-    prev = poly[-1]
-    prev_in = prev[2] >= near
-    for cur in poly:
-        cur_in = cur[2] >= near
-        if cur_in != prev_in:
-            out.append(_near_crossing(prev, cur, near))
-        if cur_in:
-            out.append(cur)
-        prev, prev_in = cur, cur_in
-    return np.array(out).reshape(-1, 3)
-
-
-def _near_crossing(a: np.ndarray, b: np.ndarray, near: float) -> np.ndarray:
-    """Where the segment a-b crosses zv = near.
-
-    Interpolated from the endpoint nearer the plane, whichever way the edge
-    runs: from the far end, ``far + t * (near_end - far)`` with t close to 1
-    cancels away the digits of a point a million units off; and an edge that
-    two polygons share, run in opposite directions, is cut at the same point
-    for both, so no crack opens between them at the near plane.
-    """
-    da, db = abs(a[2] - near), abs(b[2] - near)
-    if db < da or (db == da and tuple(b) < tuple(a)):
-        a, b = b, a
-    t = (near - a[2]) / (b[2] - a[2])
-    point = a + t * (b - a)
-    point[2] = near  # exactly on the plane, whatever the rounding
-    return point
-
-
-def _rebuild(pts, offsets, counts, new_counts, clipped):
-    """Vertex array and offsets after culling and clipping, polygon order kept."""
-    keep = new_counts > 0
-    if not clipped and keep.all():
-        return pts, offsets, keep
-    if not clipped:  # polygons only left out: their vertices go, the rest stay in order
-        kept_offsets = np.zeros(int(np.count_nonzero(keep)) + 1, dtype=np.int64)
-        np.cumsum(counts[keep], out=kept_offsets[1:])
-        return pts[np.repeat(keep, counts)], kept_offsets, keep
-    new_offsets = np.zeros(len(new_counts) + 1, dtype=np.int64)
-    np.cumsum(new_counts, out=new_offsets[1:])
-    out = np.empty((new_offsets[-1], 3))
-    unchanged = keep.copy()
-    unchanged[list(clipped)] = False
-    mask = np.repeat(unchanged, counts)
-    shift = np.repeat(new_offsets[:-1] - offsets[:-1], counts)
-    src = np.flatnonzero(mask)
-    out[src + shift[mask]] = pts[mask]
-    for k, poly in clipped.items():
-        if new_counts[k]:
-            out[new_offsets[k]:new_offsets[k + 1]] = poly
-    kept_offsets = np.concatenate([[0], np.cumsum(new_counts[keep])]).astype(np.int64)
-    return out, kept_offsets, keep
-
-
-def _planes(pts, offsets, uniform):
-    """Unit normals (Newell's method), plane offsets h (n . X = h) and a degenerate
-    flag; ``uniform``: the vertices every polygon has (_uniform_count), or 0."""
-    n = len(offsets) - 1
-    if n == 0:
-        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=bool), np.zeros((0, 3))
-    starts = offsets[:-1]
-    nxt = np.arange(1, len(pts) + 1)
-    nxt[offsets[1:] - 1] = starts
-    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
-    x2, y2, z2 = x[nxt], y[nxt], z[nxt]
-    dx, dy, dz = x - x2, y - y2, z - z2
-    normal = np.empty((n, 3))
-    normal[:, 0] = _per_polygon(np.add, dy * (z + z2), offsets, uniform)
-    normal[:, 1] = _per_polygon(np.add, dz * (x + x2), offsets, uniform)
-    normal[:, 2] = _per_polygon(np.add, dx * (y + y2), offsets, uniform)
-    # Twice the area against the sum of squared edge lengths: scale-free, and
-    # zero for collinear or repeated points.
-    edges2 = _per_polygon(np.add, dx * dx + dy * dy + dz * dz, offsets, uniform)
-    length = vector_lengths(normal[:, 0], normal[:, 1], normal[:, 2])
-    # Newell's normal cancels for outlines that cross themselves (a bow tie),
-    # and where it nearly cancels what is left is mostly rounding (a figure
-    # eight far from the origin): where it is short and the largest fan cross
-    # product is longer, take that instead.  (For a triangle they are the same.)
-    short = (length <= FAN_CHECK_AREA * edges2) & (edges2 > 0) & (np.diff(offsets) > 3)
-    for k in np.flatnonzero(short):
-        best, best_length = _longest_fan_cross(pts[offsets[k]:offsets[k + 1]])
-        if best_length > length[k]:
-            normal[k] = best
-            length[k] = best_length
-    degenerate = length <= DEGENERATE_AREA * edges2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = normal / length[:, None]
-    unit[degenerate] = (0.0, 0.0, 1.0)
-    centroid = _per_polygon(np.add, pts, offsets, uniform) / np.diff(offsets)[:, None]
-    # The plane's offset from the vertex nearest the eye: its rounding grows
-    # with the point's distance, and a polygon reaching from the eye to far
-    # away (a floor) has its centroid far off, where h would lose the digits
-    # that matter near the eye.
-    counts = np.diff(offsets)
-    d2 = _dot_rows(pts, pts)
-    d2_min = _per_polygon(np.minimum, d2, offsets, uniform)
-    at = np.where(d2 == np.repeat(d2_min, counts), np.arange(len(pts)), len(pts))
-    nearest = pts[_per_polygon(np.minimum, at, offsets, uniform)]
-    h = _dot_rows(unit, nearest)
-    # For the edge-on test: the nearer of the centroid and that vertex.
-    near_point = np.where((_dot_rows(centroid, centroid) < d2_min)[:, None], centroid, nearest)
-    return unit, h, degenerate, near_point
-
-
-def _longest_fan_cross(poly: np.ndarray) -> tuple:
-    """The longest cross product of a fan over polygon poly (m, 3) from its
-    first vertex, and its length."""
-    cross = np.cross(poly[1:-1] - poly[0], poly[2:] - poly[0])
-    cross_lengths = vector_lengths(cross[:, 0], cross[:, 1], cross[:, 2])
-    best = int(np.argmax(cross_lengths))
-    return cross[best], cross_lengths[best]
-
-
-def _depth_planes(normals, h, view: View) -> np.ndarray:
-    """Depth key coefficients (A, B, C) per polygon, with key = A sx + B sy + C."""
-    nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if view.perspective:
-            # n . (p zv, q zv, zv) = h  =>  -1/zv = -(nx p + ny q + nz) / h
-            k0, kp, kq = -nz / h, -nx / h, -ny / h
-        else:
-            # zv = (h - nx p - ny q) / nz
-            k0, kp, kq = h / nz, -nx / nz, -ny / nz
-    planes = np.empty((len(normals), 3))
-    planes[:, 0] = kp * view.ax
-    planes[:, 1] = kq * view.ay
-    planes[:, 2] = k0 + kp * view.bx + kq * view.by
-    return planes

@@ -311,6 +311,80 @@ def winding(polygons: KernelPolygons, k: int, x: float, y: float) -> int:
     return int(lib.ht_winding(c.struct, k, x, y))
 
 
+class Projection(NamedTuple):
+    """What ht_project wrote: the screen polygons kept, and counts of the rest."""
+
+    xy: np.ndarray            # float64 (n_vertices, 2), pixels, y down
+    offsets: np.ndarray       # int64 (n + 1,)
+    planes: np.ndarray        # float64 (n, 3), depth key A x + B y + C
+    normals: np.ndarray       # float64 (n, 3), unit normals in view space
+    h: np.ndarray             # float64 (n,), normals . X = h in view space
+    source: np.ndarray        # int64 (n,), input index of each polygon kept
+    dropped: int              # no area, edge-on, or a depth key that overflowed
+    culled_behind: int        # wholly behind the near plane
+    culled_outside: int       # wholly off the image
+    culled_hidden: int        # marked in ``hidden``
+
+
+def project(points: np.ndarray, offsets: np.ndarray, view,
+            hidden: Optional[np.ndarray] = None) -> Projection:
+    """World polygons (points (m, 3), offsets (n+1,)) to screen polygons (csrc/project.c).
+
+    ``view`` is a camera.View; ``hidden`` (bool (n,)) marks polygons to leave
+    out.  camera.project_polygons gives the rules.
+    """
+    points = _as_c(points, np.float64, (3,), "points")
+    offsets = _as_c(offsets, np.int64, (), "offsets")
+    n = len(offsets) - 1
+    if n < 0 or (n and offsets[-1] != points.shape[0]):
+        raise ValueError(f"offsets end at {offsets[-1] if n >= 0 else None}, "
+                         f"but there are {points.shape[0]} points")
+    size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0])
+    if n and size == 0:
+        raise ValueError("offsets must start at 0 and give every polygon 3 points or more")
+    scratch = np.empty(size, dtype=np.uint8)
+    v = ffi.new("ht_view *")
+    v.eye = [float(c) for c in view.eye]
+    v.basis = [float(c) for c in np.asarray(view.basis, dtype=np.float64).ravel()]
+    v.near = view.near
+    v.ax, v.bx, v.ay, v.by = view.ax, view.bx, view.ay, view.by
+    v.width, v.height = view.width, view.height
+    v.perspective = int(bool(view.perspective))
+    flags = ffi.NULL
+    if hidden is not None:
+        hidden = np.ascontiguousarray(hidden, dtype=np.bool_)
+        if hidden.shape != (n,):
+            raise ValueError(f"hidden: expected shape ({n},), got {hidden.shape}")
+        flags = ffi.from_buffer("uint8_t[]", hidden.view(np.uint8))
+    out_offsets = np.empty(n + 1, dtype=np.int64)
+    planes = np.empty((n, 3))
+    normals = np.empty((n, 3))
+    h = np.empty(n)
+    source = np.empty(n, dtype=np.int64)
+    # Room for every point, and for the points cutting at the near plane
+    # adds (half a polygon's at most): again with that room if short.
+    for room in (points.shape[0] + 64, 2 * points.shape[0] + 2):
+        xy = np.empty((room, 2))
+        out = ffi.new("ht_projection *")
+        out.xy = ffi.from_buffer("double[]", xy)
+        out.xy_capacity = room
+        out.offsets = ffi.from_buffer("int64_t[]", out_offsets)
+        out.planes = ffi.from_buffer("double[]", planes)
+        out.normals = ffi.from_buffer("double[]", normals)
+        out.h = ffi.from_buffer("double[]", h)
+        out.source = ffi.from_buffer("int64_t[]", source)
+        status = lib.ht_project(ffi.from_buffer("double[]", points), points.shape[0],
+                                ffi.from_buffer("int64_t[]", offsets),
+                                n, flags, v, ffi.from_buffer(scratch), size, out)
+        if status != lib.HT_ERR_CAPACITY:
+            break
+    _check("ht_project", status)
+    k, m = out.n_polygons, out.n_vertices
+    return Projection(xy[:m], out_offsets[: k + 1], planes[:k], normals[:k], h[:k], source[:k],
+                      int(out.dropped), int(out.culled_behind), int(out.culled_outside),
+                      int(out.culled_hidden))
+
+
 def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
                       near: float, opaque: Optional[np.ndarray] = None,
                       thickness: float = 1e-4) -> np.ndarray:

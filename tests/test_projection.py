@@ -1,16 +1,21 @@
-"""The geometry's path for meshes of polygons of one size
-(halftone/uniform_polygons.py) gives the general path's bits, on every kind
-of polygon the general path treats specially."""
+"""The projection in C (csrc/project.c, through camera.project_polygons)
+gives the bits of its numpy reading (tests/projection_reference.py), on every
+kind of polygon the projection treats specially, and the rules its
+docstring states."""
 from __future__ import annotations
+
+import glob
 
 import numpy as np
 import pytest
 
-from halftone import bench_scenes, camera, uniform_polygons
-from halftone.camera import make_view, project_any_polygons, project_polygons
+from halftone import bench_scenes, kernel
+from halftone.camera import make_view, project_polygons
 from halftone.closed_surfaces import hidden_back_faces
-from halftone.scene import Camera, parse_scene
-from halftone.uniform_polygons import project_uniform_polygons
+from halftone.errors import KernelError
+from halftone.scene import Camera, load_scene, parse_scene
+
+import projection_reference
 
 WIDTH, HEIGHT = 64, 48
 
@@ -21,18 +26,25 @@ def _bits(a) -> np.ndarray:
     return a.view(np.uint8).reshape(-1)
 
 
-def _assert_same(fast, general):
-    assert fast is not None
+def _assert_same(c, numpy_path):
     for name in ("xy", "offsets", "planes"):
-        a, b = getattr(fast.kernel, name), getattr(general.kernel, name)
+        a, b = getattr(c.kernel, name), getattr(numpy_path.kernel, name)
         assert a.shape == b.shape and a.dtype == b.dtype, name
         assert np.array_equal(_bits(a), _bits(b)), name
     for name in ("source_index", "normals", "plane_h"):
-        a, b = getattr(fast, name), getattr(general, name)
+        a, b = getattr(c, name), getattr(numpy_path, name)
         assert a.shape == b.shape and a.dtype == b.dtype, name
         assert np.array_equal(_bits(a), _bits(b)), name
     for name in ("dropped", "culled_behind", "culled_outside", "culled_hidden"):
-        assert getattr(fast, name) == getattr(general, name), name
+        assert getattr(c, name) == getattr(numpy_path, name), name
+
+
+def _both(vertices, offsets, view, hidden=None):
+    """The projection in C, checked against the numpy reading."""
+    screen = project_polygons(vertices, offsets, view, hidden)
+    with np.errstate(all="ignore"):
+        _assert_same(screen, projection_reference.project_polygons(vertices, offsets, view, hidden))
+    return screen
 
 
 def _camera(projection: str) -> Camera:
@@ -58,14 +70,15 @@ def _awkward_polygons(rng, view, n: int, k: int) -> np.ndarray:
     """n polygons (n, k, 3) of every kind: ordinary ones in front of the
     eye, wholly behind it, off the image, collinear, with repeated points,
     edge-on, pairs in one plane, self-crossing ones whose Newell normal
-    cancels, far away and at the largest coordinates a scene may have."""
+    cancels, far away, at the largest coordinates a scene may have, and
+    across the near plane."""
     eye, (r, u, f) = view.eye, view.basis
     if k == 3:  # any three points are a plane
         polys = eye + f * 6 + rng.normal(size=(n, 3, 3)) * 1.5
     else:
         polys = np.stack([_convex(rng, k, eye + f * 6 + rng.normal(size=3) * 1.5, *_plane_axes(rng),
                                   rng.uniform(0.3, 1.5)) for _ in range(n)])
-    kind = rng.integers(0, 10, n)
+    kind = rng.integers(0, 11, n)
     for i in np.flatnonzero(kind == 6):  # the next one shares its plane
         if i + 1 < n:
             a, b, c = polys[i, :3]
@@ -85,9 +98,11 @@ def _awkward_polygons(rng, view, n: int, k: int) -> np.ndarray:
             tie = square[[0, 2, 1, 3]]
             extra = tie[3] + np.linspace(0.2, 0.8, k - 4)[:, None] * (tie[0] - tie[3])
             polys[i] = np.concatenate([tie, extra]) + f * 1e3
-    # None across the near plane (those take the general path: tested below).
     depth = np.min((polys - eye) @ f, axis=1)
     polys += np.maximum(view.near + 0.1 - depth, 0)[:, None, None] * f
+    for i in np.flatnonzero(kind == 10):  # across the near plane: cut there
+        along = (polys[i] - eye) @ f
+        polys[i] += (view.near - np.median(along) + rng.uniform(-0.05, 0.05)) * f
     for i in np.flatnonzero(kind == 1):  # wholly behind the near plane
         polys[i] = eye + f * rng.uniform(-3, view.near * 0.9) + rng.normal(size=(k, 1)) * (r + u) * 0.2
     for i in np.flatnonzero(kind == 2):  # off the image
@@ -104,31 +119,39 @@ def _awkward_polygons(rng, view, n: int, k: int) -> np.ndarray:
     return polys
 
 
+def _polygon_soup(rng, view, n: int, sizes) -> tuple:
+    """n awkward polygons of each size in ``sizes``, in a random order: (vertices, offsets)."""
+    polys = [p for k in sizes for p in _awkward_polygons(rng, view, n, k)]
+    order = rng.permutation(len(polys))
+    vertices = np.concatenate([polys[i] for i in order])
+    offsets = np.zeros(len(polys) + 1, dtype=np.int64)
+    np.cumsum([len(polys[i]) for i in order], out=offsets[1:])
+    return vertices, offsets
+
+
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
 @pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("k", [3, 4, 5, 8])
-@pytest.mark.parametrize("block", [5, uniform_polygons.BLOCK])
-def test_the_uniform_path_gives_the_general_paths_bits(projection, seed, k, block, monkeypatch):
-    monkeypatch.setattr(uniform_polygons, "BLOCK", block)
+@pytest.mark.parametrize("sizes", [(3,), (4,), (5,), (8,), (13,), (3, 4, 5, 7, 9, 12)],
+                         ids=["k3", "k4", "k5", "k8", "k13", "mixed"])
+def test_the_c_projection_gives_the_numpy_readings_bits(projection, seed, sizes):
     rng = np.random.default_rng(seed)
     view = make_view(_camera(projection), WIDTH, HEIGHT)
-    polys = _awkward_polygons(rng, view, 97, k)
-    vertices = polys.reshape(-1, 3)
-    offsets = np.arange(0, len(vertices) + 1, k, dtype=np.int64)
-    with np.errstate(all="ignore"):
-        general = project_any_polygons(vertices, offsets, view)
+    vertices, offsets = _polygon_soup(rng, view, 97 if len(sizes) == 1 else 25, sizes)
+    screen = _both(vertices, offsets, view)
     # Every kind above, so the comparison is not of ordinary polygons only.
-    assert general.dropped > 0 and general.culled_behind > 0 and general.culled_outside > 0
-    _assert_same(project_uniform_polygons(vertices, k, view), general)
-    hidden = rng.random(len(polys)) < 0.3
-    _assert_same(project_uniform_polygons(vertices, k, view, hidden),
-                 project_any_polygons(vertices, offsets, view, hidden))
-    everything = np.ones(len(polys), dtype=bool)  # nothing left to project
-    _assert_same(project_uniform_polygons(vertices, k, view, everything),
-                 project_any_polygons(vertices, offsets, view, everything))
+    assert screen.dropped > 0 and screen.culled_behind > 0 and screen.culled_outside > 0
+    z = view.to_view(vertices)[:, 2]
+    starts = offsets[:-1]
+    assert (np.minimum.reduceat(z, starts) < view.near).any() and screen.kernel.n_polygons > 0
+    assert ((np.minimum.reduceat(z, starts) < view.near) & (np.maximum.reduceat(z, starts) > view.near)).any()
+    n = len(offsets) - 1
+    hidden = rng.random(n) < 0.3
+    assert _both(vertices, offsets, view, hidden).culled_hidden == np.count_nonzero(hidden)
+    everything = np.ones(n, dtype=bool)  # nothing left to project
+    assert _both(vertices, offsets, view, everything).kernel.n_polygons == 0
 
 
-def test_self_crossing_quads_take_the_fans_normal_on_both_paths():
+def test_self_crossing_quads_take_the_fans_normal():
     # A bow tie far from the origin: Newell's normal is rounding, the fan's is not.
     view = make_view(_camera("perspective"), WIDTH, HEIGHT)
     eye, (r, u, f) = view.eye, view.basis
@@ -136,12 +159,11 @@ def test_self_crossing_quads_take_the_fans_normal_on_both_paths():
     tie = np.stack([centre - r - u, centre + r + u, centre + r - u, centre - r + u]) + 1e3 * f
     vertices = np.concatenate([tie, tie[[1, 2, 3, 0]] + r * 0.1])
     offsets = np.array([0, 4, 8], dtype=np.int64)
-    screen = project_uniform_polygons(vertices, 4, view)
-    _assert_same(screen, project_any_polygons(vertices, offsets, view))
+    screen = _both(vertices, offsets, view)
     assert screen.dropped == 0  # taken for planes, not lines
 
 
-def test_polygons_exactly_on_the_near_plane_are_behind_it_on_both_paths():
+def test_polygons_exactly_on_the_near_plane_are_behind_it():
     # An axis-aligned camera keeps view depths exact: the plane zv = near
     # holds these corners exactly.  A point is seen only where zv > near.
     camera = Camera(eye=np.array([0.0, 0.0, 6.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]),
@@ -152,69 +174,60 @@ def test_polygons_exactly_on_the_near_plane_are_behind_it_on_both_paths():
     for k in (3, 4):
         vertices = np.concatenate([on[:k], touching[:k]])
         offsets = np.arange(0, 2 * k + 1, k, dtype=np.int64)
-        screen = project_uniform_polygons(vertices, k, view)
-        _assert_same(screen, project_any_polygons(vertices, offsets, view))
+        screen = _both(vertices, offsets, view)
         assert screen.culled_behind == 1 and list(screen.source_index) == [1]
 
 
-def test_coplanar_triangles_share_their_plane_on_the_uniform_path():
+def test_coplanar_triangles_share_their_plane():
     view = make_view(_camera("perspective"), WIDTH, HEIGHT)
     a, b, c, d = (np.array(p, dtype=float) for p in ([-1, -1, 0.3], [1, -1.1, 0.1], [1.2, 1, -0.2], [-1, 1, 0.0]))
     n = np.cross(b - a, c - a)
     d = d - n * (np.dot(d - a, n) / np.dot(n, n))  # d in the plane of a, b, c
     vertices = np.stack([a, b, c, a, c, d])
-    screen = project_uniform_polygons(vertices, 3, view)
+    screen = _both(vertices, np.array([0, 3, 6], dtype=np.int64), view)
     assert screen.kernel.n_polygons == 2
     assert np.array_equal(screen.kernel.planes[0], screen.kernel.planes[1])
 
 
-def test_a_polygon_across_the_near_plane_takes_the_general_path():
+def test_a_polygon_across_the_near_plane_is_cut_there():
     view = make_view(_camera("perspective"), WIDTH, HEIGHT)
     eye, (r, u, f) = view.eye, view.basis
     vertices = np.stack([eye + f * 3 - r, eye + f * 3 + r + u, eye - f * 2 + u])
-    offsets = np.array([0, 3], dtype=np.int64)
-    assert project_uniform_polygons(vertices, 3, view) is None
-    screen = project_polygons(vertices, offsets, view)
+    screen = _both(vertices, np.array([0, 3], dtype=np.int64), view)
     assert screen.kernel.n_polygons == 1
     assert np.diff(screen.kernel.offsets)[0] == 4  # cut into a quadrilateral
-    _assert_same(screen, project_any_polygons(vertices, offsets, view))
+    assert screen.culled_behind == 0
 
 
-def test_meshes_take_the_uniform_path_and_other_scenes_do_not(monkeypatch):
-    calls = []
-    real = uniform_polygons.project_uniform_polygons
-    monkeypatch.setattr(uniform_polygons, "project_uniform_polygons",
-                        lambda vertices, k, *a: calls.append(k) or real(vertices, k, *a))
-    scene = parse_scene(bench_scenes.mesh_1k(WIDTH, HEIGHT), "mesh_1k")
-    view = make_view(scene.camera, WIDTH, HEIGHT)
-    hidden = hidden_back_faces(scene.vertices, scene.offsets, view)
-    assert 0 < np.count_nonzero(hidden) < scene.n_polygons
-    screen = project_polygons(scene.vertices, scene.offsets, view, hidden)
-    assert calls == [3]
-    _assert_same(screen, project_any_polygons(scene.vertices, scene.offsets, view, hidden))
-    rng = np.random.default_rng(1)
-    many = camera.UNIFORM_MIN_POLYGONS + 1
-
-    def mesh_of(k: int, n: int) -> np.ndarray:
-        return np.concatenate([_convex(rng, k, view.eye + view.basis[2] * 5 + rng.normal(size=3),
-                                       view.basis[0], view.basis[1], 0.5) for _ in range(n)])
-
-    quads = mesh_of(4, many)
-    quad_offsets = np.arange(0, 4 * many + 1, 4, dtype=np.int64)
-    _assert_same(project_polygons(quads, quad_offsets, view), project_any_polygons(quads, quad_offsets, view))
-    assert calls == [3, 4]
-    few = parse_scene(bench_scenes.few_large(WIDTH, HEIGHT), "few_large")  # 6 quads: too few
-    project_polygons(few.vertices, few.offsets, make_view(few.camera, WIDTH, HEIGHT))
-    mixed = np.concatenate([quads, scene.vertices[:3]])
-    project_polygons(mixed, np.append(quad_offsets, quad_offsets[-1] + 3), view)
-    project_polygons(mesh_of(9, many), np.arange(0, 9 * many + 1, 9, dtype=np.int64), view)
-    assert calls == [3, 4]  # nor mixed sizes, nor more than camera.UNIFORM_MAX corners
+def test_an_edge_two_polygons_share_is_cut_at_one_point_for_both():
+    # The shared edge runs a -> b in one triangle and b -> a in the other.
+    view = make_view(_camera("perspective"), WIDTH, HEIGHT)
+    eye, (r, u, f) = view.eye, view.basis
+    a, b = eye + f * 4.0 + r * 0.3, eye - f * 1.7 - u * 0.9
+    vertices = np.stack([a, b, eye + f * 3 + r * 2, b, a, eye + f * 3 - r * 2])
+    screen = _both(vertices, np.array([0, 3, 6], dtype=np.int64), view)
+    xy, offsets = screen.kernel.xy, screen.kernel.offsets
+    first, second = (set(map(tuple, xy[offsets[i]:offsets[i + 1]])) for i in range(2))
+    assert len(first & second) == 2  # a, and the one cut point, bit for bit
 
 
-def test_corners_equally_far_from_the_eye_are_chosen_as_the_general_path_chooses():
+def test_a_polygon_the_cut_gives_half_as_many_points_again_is_room_enough():
+    # A zigzag whose corners alternate in front of and behind the near plane:
+    # cut, it has 3/2 of its points, more than the first try's room.
+    view = make_view(_camera("perspective"), WIDTH, HEIGHT)
+    eye, (r, u, f) = view.eye, view.basis
+    m = 400
+    t = np.linspace(-1, 1, m)
+    depth = np.where(np.arange(m) % 2 == 0, view.near + 0.4, view.near - 0.4)
+    vertices = eye + depth[:, None] * f + t[:, None] * r * 0.3 + (np.abs(t) * 0.2)[:, None] * u
+    screen = _both(vertices, np.array([0, m], dtype=np.int64), view)
+    assert len(screen.kernel.xy) > m + 64
+
+
+def test_corners_equally_far_from_the_eye_give_the_first_of_them():
     # An axis-aligned camera keeps view coordinates exact, so corners mirrored
     # about the axis are exactly equally far: the plane's offset h is taken
-    # from the first of them on both paths.
+    # from the first of them.
     camera = Camera(eye=np.array([0.0, 0.0, 6.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]))
     view = make_view(camera, WIDTH, HEIGHT)
     rng = np.random.default_rng(7)
@@ -226,5 +239,36 @@ def test_corners_equally_far_from_the_eye_are_chosen_as_the_general_path_chooses
         rng.shuffle(pair)
         tris.append(np.insert(np.stack(pair), int(rng.integers(0, 3)), other, axis=0))
     vertices = np.concatenate(tris)
-    offsets = np.arange(0, len(vertices) + 1, 3, dtype=np.int64)
-    _assert_same(project_uniform_polygons(vertices, 3, view), project_any_polygons(vertices, offsets, view))
+    _both(vertices, np.arange(0, len(vertices) + 1, 3, dtype=np.int64), view)
+
+
+@pytest.mark.parametrize("name", bench_scenes.SCENES)
+def test_the_benchmark_scenes_give_the_numpy_readings_bits(name):
+    scene = parse_scene(bench_scenes.scene(name, WIDTH, HEIGHT), name)
+    view = make_view(scene.camera, WIDTH, HEIGHT)
+    _both(scene.vertices, scene.offsets, view)
+    _both(scene.vertices, scene.offsets, view, hidden_back_faces(scene.vertices, scene.offsets, view))
+
+
+@pytest.mark.parametrize("path", sorted(glob.glob("scenes/*.json")))
+def test_the_example_scenes_give_the_numpy_readings_bits(path):
+    scene = load_scene(path)
+    view = make_view(scene.camera, scene.width, scene.height)
+    _both(scene.vertices, scene.offsets, view, hidden_back_faces(scene.vertices, scene.offsets, view))
+
+
+def test_the_projection_refuses_what_it_cannot_read():
+    view = make_view(_camera("perspective"), WIDTH, HEIGHT)
+    tri = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    with pytest.raises(ValueError, match="3 points or more"):
+        kernel.project(tri[:2], np.array([0, 2], dtype=np.int64), view)
+    with pytest.raises(ValueError, match="offsets end at 3, but there are 2 points"):
+        kernel.project(tri[:2], np.array([0, 3], dtype=np.int64), view)
+    with pytest.raises(ValueError, match="hidden"):
+        kernel.project(tri, np.array([0, 3], dtype=np.int64), view, np.zeros(2, dtype=bool))
+    bad = tri.copy()
+    bad[1, 2] = np.nan
+    with pytest.raises(KernelError):
+        kernel.project(bad, np.array([0, 3], dtype=np.int64), view)
+    empty = kernel.project(np.zeros((0, 3)), np.zeros(1, dtype=np.int64), view)
+    assert len(empty.offsets) == 1 and len(empty.xy) == 0
