@@ -12,14 +12,18 @@ from typing import Optional
 
 import numpy as np
 
-from halftone.camera import (KernelPolygons, ScreenPolygons, View, _dot_rows,
-                             _share_coplanar_planes)
+from halftone.camera import KernelPolygons, ScreenPolygons, View, _share_coplanar_planes
 from halftone.vectors import vector_lengths
 
 # The constants of csrc/project.c (camera.py gives their reasons).
 DEGENERATE_AREA = 1e-12
 FAN_CHECK_AREA = 1e-2
 EDGE_ON_SINE = 1e-12
+
+
+def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products of (n, 3) arrays, summed in index order."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 def _uniform_count(offsets: np.ndarray) -> int:

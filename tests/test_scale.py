@@ -87,3 +87,19 @@ def test_a_bent_polygon_is_refused_at_any_scale():
         with pytest.raises(ValueError, match="not planar"):
             parse_scene(_scaled(bent | {"camera": {"eye": [0.5, 0.5, 5], "target": [0.5, 0.5, 0]}}, factor),
                         "bent")
+
+
+@pytest.mark.parametrize("factor", [2.0 ** -600, 2.0 ** 540], ids=["2^-600", "2^540"])
+def test_a_camera_at_any_scale_looks_the_same_way(factor):
+    # Its view direction's squared length would underflow or overflow: the
+    # frame must still be the one of the camera at unit size, bit for bit.
+    from halftone.camera import make_view
+    from halftone.scene import Camera
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        eye, target, up = rng.normal(size=(3, 3))
+        unit = make_view(Camera(eye=eye, target=target, up=up), 64, 48)
+        scaled = make_view(Camera(eye=eye * factor, target=target * factor, up=up * factor), 64, 48)
+        assert np.array_equal(unit.basis, scaled.basis)
+        assert np.isfinite(scaled.basis).all()

@@ -99,27 +99,29 @@ def _rotate(d: np.ndarray, basis: np.ndarray) -> np.ndarray:
     return out
 
 
-def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot products of (n, 3) arrays, summed in index order.
+def _unit(v: list) -> list:
+    """v over its length, summed in index order, in Python floats (numpy's
+    calls would cost more than the arithmetic, for the same bits).  A vector
+    whose squares would overflow or underflow is first scaled by a power of
+    two, which changes no bit of the result (as vectors.vector_lengths)."""
+    squares = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    if not 2.0 ** -960 <= squares <= 2.0 ** 960:
+        exponent = math.frexp(max(abs(v[0]), abs(v[1]), abs(v[2])))[1]
+        v = [math.ldexp(c, -exponent) for c in v]
+        squares = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    length = math.sqrt(squares)
+    return [v[0] / length, v[1] / length, v[2] / length]
 
-    Not einsum or linalg.norm: those may fuse multiply-adds or call BLAS,
-    whose choice depends on the CPU, and the same scene must give the same
-    bits on every machine.
-    """
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The cross product of two 3-vectors, written out (np.cross costs more
-    than the whole rest of make_view)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+def _cross3(a: list, b: list) -> list:
+    """The cross product of two 3-vectors, written out."""
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
 
 def make_view(camera: Camera, width: int, height: int) -> View:
-    f = camera.target - camera.eye
-    f = f / np.sqrt(_dot_rows(f, f))
-    r = _cross3(f, camera.up)
-    r = r / np.sqrt(_dot_rows(r, r))
+    eye, target, up = (camera.eye.tolist(), camera.target.tolist(), camera.up.tolist())
+    f = _unit([target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]])
+    r = _unit(_cross3(f, up))
     u = _cross3(r, f)
     a = width / height
     if camera.projection == "perspective":
@@ -133,7 +135,7 @@ def make_view(camera: Camera, width: int, height: int) -> View:
         s = camera.scale
         ax, bx = 2 * a * s / width, -a * s
         ay, by = -2 * s / height, s
-    return View(eye=camera.eye, basis=np.stack([r, u, f]), perspective=camera.projection == "perspective",
+    return View(eye=camera.eye, basis=np.array([r, u, f]), perspective=camera.projection == "perspective",
                 near=camera.near, width=width, height=height, ax=ax, bx=bx, ay=ay, by=by)
 
 
