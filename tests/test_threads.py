@@ -6,8 +6,8 @@ from click.testing import CliRunner
 
 from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
-from halftone.render import (THREADS_MAX_POLYGONS_PER_PIXEL, THREADS_MIN_POLYGONS, RenderOptions,
-                             automatic_threads,
+from halftone.render import (THREADS_MAX_POLYGONS_PER_PIXEL, THREADS_MIN_POLYGONS,
+                             THREADS_MIN_POLYGONS_AA, RenderOptions, automatic_threads,
                              available_cores, render)
 from halftone.scene import parse_scene
 
@@ -20,6 +20,14 @@ def kernel_polygons(stats) -> int:
 def test_small_scenes_take_one_thread_and_big_ones_every_core():
     assert automatic_threads(THREADS_MIN_POLYGONS - 1, 512 * 512) == 1
     assert automatic_threads(THREADS_MIN_POLYGONS, 512 * 512) == min(64, available_cores())
+
+
+def test_anti_aliasing_takes_threads_from_fewer_polygons():
+    cores = min(64, available_cores())
+    for aa in (1, 3, "exact"):
+        assert automatic_threads(THREADS_MIN_POLYGONS_AA - 1, 512 * 512, aa=aa) == 1
+        assert automatic_threads(THREADS_MIN_POLYGONS_AA, 512 * 512, aa=aa) == cores
+    assert automatic_threads(THREADS_MIN_POLYGONS_AA, 512 * 512) == 1  # without, not yet
 
 
 def test_small_pictures_of_many_polygons_take_one_thread():

@@ -55,6 +55,12 @@ class RenderResult:
 #: Below this many polygons the subdivision takes well under a millisecond
 #: and starting threads would cost more than they share out.
 THREADS_MIN_POLYGONS = 256
+#: The same with anti-aliasing, where each edge pixel is work enough: a
+#: second thread costs some 0.15 ms and pays from about a millisecond of
+#: subdivision.  Measured at 160x120, --aa 1 to exact, 1 thread against 2:
+#: 6 and 10 polygons 6-27% slower on two, 16 polygons 3-17% faster, 49
+#: polygons 14-33% faster.
+THREADS_MIN_POLYGONS_AA = 16
 #: From this many polygons a pixel on, one thread too, without anti-aliasing:
 #: each thread's tiles start from a copy of the polygon lists, which then
 #: costs more than the tiles share out (measured on the benchmark's meshes:
@@ -76,9 +82,10 @@ def automatic_threads(n_polygons: int, pixels: int, aa=0) -> int:
     """Threads for one subdivision of n_polygons over a picture of ``pixels``:
     one per core, but one for small scenes and (without anti-aliasing) for
     small pictures of many polygons."""
-    if n_polygons < THREADS_MIN_POLYGONS:
-        return 1
-    if aa in (0, "0") and n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
+    if aa in (0, "0"):
+        if n_polygons < THREADS_MIN_POLYGONS or n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
+            return 1
+    elif n_polygons < THREADS_MIN_POLYGONS_AA:
         return 1
     return min(64, available_cores())
 
