@@ -8,7 +8,8 @@
  * short), then ht_scan on what came back and on a hand-made display file, and
  * ht_classify and ht_winding with any polygon number, and
  * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra, and
- * ht_project on them from any camera.  The kernel must return
+ * ht_project on them from any camera, and ht_share_coplanar_planes on their
+ * planes.  The kernel must return
  * a status, never crash, hang or read out of bounds (every buffer is a
  * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
  * and an HT_OK display file must scan to ids in -1 .. n_polygons - 1.
@@ -289,6 +290,35 @@ static void back_faces(reader *r, const double *xy, const int64_t *offsets, int6
     check_back_faces(&in);
 }
 
+/* ht_share_coplanar_planes on a copy of the planes: in bounds, and every
+ * polygon left with its own plane or an earlier one's. */
+static void share_planes(const double *xy, const int64_t *offsets, int64_t n, int64_t nv,
+                         const double *planes, int32_t width, int32_t height)
+{
+    const size_t size = ht_coplanar_scratch_size(n);
+    if (size == 0) return;
+    double *copy = xmalloc((size_t)n * 3 * sizeof *copy);
+    memcpy(copy, planes, (size_t)n * 3 * sizeof *copy);
+    void *scratch = xmalloc(size);
+    int64_t shared = -1;
+    const int status = ht_share_coplanar_planes(copy, xy, offsets, n, nv, width, height, scratch, size, &shared);
+    if (status < HT_OK || status > HT_ERR_TILING) fail("ht_share_coplanar_planes: status out of range");
+    if (status == HT_OK) {
+        if (shared < 0 || (n > 0 && shared >= n)) fail("ht_share_coplanar_planes: count out of range");
+        for (int64_t k = 0; k < n; k++) {
+            int64_t from = k;
+            while (from >= 0 && memcmp(copy + 3 * k, planes + 3 * from, 3 * sizeof *copy) != 0) from--;
+            if (from < 0) fail("ht_share_coplanar_planes: a plane no polygon had before it");
+        }
+    }
+    if (size > 1 && status == HT_OK
+        && ht_share_coplanar_planes(copy, xy, offsets, n, nv, width, height, scratch, size - 1, &shared)
+               != HT_ERR_SCRATCH)
+        fail("ht_share_coplanar_planes took too little scratch");
+    free(scratch);
+    free(copy);
+}
+
 /* ht_project on the polygons lifted to 3-D, from any camera: what it
  * keeps and what it counts out must add up, in order and in bounds. */
 static void project_polygons(reader *r, const double *xy, const int64_t *offsets, int64_t n, int64_t nv,
@@ -501,6 +531,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     back_faces(&r, xy, offsets, n, nv, side, hostile);
     project_polygons(&r, xy, offsets, n, nv, side, hostile);
+    share_planes(xy, offsets, n, nv, planes, options.width, options.height);
     scan_made_up(&r);
     free(planes);
     free(xy);

@@ -280,6 +280,18 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
                const uint8_t *hidden, const ht_view *view,
                void *scratch, size_t scratch_size, ht_projection *out);
 
+/* Bytes of scratch ht_share_coplanar_planes needs; 0 when out of range. */
+size_t ht_coplanar_scratch_size(int64_t n_polygons);
+
+/* Give polygons that lie in one plane one depth plane (coplanar.c): those
+ * whose keys agree within 1e-10 (relative) at every vertex of both, found
+ * among neighbours in the order of their scaled constant coefficients, are
+ * joined, and each takes the plane of the lowest-numbered of its group
+ * (in place).  *n_shared: how many polygons took another's plane. */
+int ht_share_coplanar_planes(double *planes, const double *xy, const int64_t *offsets,
+                             int64_t n_polygons, int64_t n_vertices, int32_t width, int32_t height,
+                             void *scratch, size_t scratch_size, int64_t *n_shared);
+
 /* Memory at p (bytes) that the caller will fill only in part, such as a
  * display file sized for a record per pixel: ask the system for ordinary
  * pages there.  numpy asks Linux for huge pages on large arrays, and a huge

@@ -12,13 +12,21 @@ from typing import Optional
 
 import numpy as np
 
-from halftone.camera import KernelPolygons, ScreenPolygons, View, _share_coplanar_planes
+from halftone.camera import KernelPolygons, ScreenPolygons, View
 from halftone.vectors import vector_lengths
 
 # The constants of csrc/project.c (camera.py gives their reasons).
 DEGENERATE_AREA = 1e-12
 FAN_CHECK_AREA = 1e-2
 EDGE_ON_SINE = 1e-12
+
+# Polygons whose depths agree within this fraction at all their vertices are
+# taken to lie in one plane and share its depth key (see share_coplanar_planes);
+# the candidates are those whose scaled key coefficients agree within the
+# window, among this many neighbours in sorted order.
+COPLANAR_TOLERANCE = 1e-10
+_COPLANAR_WINDOW = 1e-8
+_COPLANAR_NEIGHBOURS = 8
 
 
 def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -128,7 +136,7 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
         xy = xy[np.repeat(finite, counts_now)]
         offsets = np.concatenate([[0], np.cumsum(counts_now[finite])]).astype(np.int64)
         normals, h, planes, source_index = normals[finite], h[finite], planes[finite], source_index[finite]
-    planes = _share_coplanar_planes(planes, xy, offsets, view.width, view.height)
+    planes = share_coplanar_planes(planes, xy, offsets, view.width, view.height)
 
     return ScreenPolygons(
         kernel=KernelPolygons(xy=np.ascontiguousarray(xy), offsets=offsets, planes=planes),
@@ -269,3 +277,108 @@ def _depth_planes(normals, h, view: View) -> np.ndarray:
     planes[:, 1] = kq * view.ay
     planes[:, 2] = k0 + kp * view.bx + kq * view.by
     return planes
+
+
+def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarray,
+                           width: int, height: int) -> np.ndarray:
+    """Give polygons that lie in one plane the same depth plane, bit for bit.
+
+    Each polygon's plane is fitted to its own vertices, so two polygons in one
+    plane get keys that differ in the last bits, and which of them is nearer
+    at a pixel would be decided by rounding.  Here polygons whose keys agree
+    within COPLANAR_TOLERANCE (relative) at every vertex of both are joined,
+    and every polygon of a group takes the plane of its lowest-numbered one:
+    their keys are then equal, and the kernel's tie rule (lower number wins)
+    decides, as documented.
+
+    Candidates are found without comparing all pairs: the coefficients scaled
+    to the image, sorted by the constant one, compared with the few sorted
+    neighbours before each.
+    """
+    n = len(planes)
+    if n < 2:
+        return planes
+    scale = np.abs(planes[:, 0]) * width + np.abs(planes[:, 1]) * height + np.abs(planes[:, 2])
+    image = np.array([width, height])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        constant = planes[:, 2] * (1.0 / scale)
+    order = stable_argsort(constant)
+    constant = constant[order]
+    pairs = []
+    for lag in range(1, min(_COPLANAR_NEIGHBOURS, n - 1) + 1):
+        at = np.flatnonzero(constant[lag:] - constant[:-lag] <= _COPLANAR_WINDOW)
+        if not len(at):
+            break  # sorted: no closer pairs at larger lags
+        i, j = order[at], order[at + lag]
+        # The slopes, scaled likewise, only for the few candidates.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope_i = planes[i, :2] * (image / scale[i, None])
+            slope_j = planes[j, :2] * (image / scale[j, None])
+        close = np.all(np.abs(slope_j - slope_i) <= _COPLANAR_WINDOW, axis=1)
+        if close.any():
+            pairs.append(np.stack([i[close], j[close]], axis=1))
+    if not pairs:
+        return planes
+    pairs = np.concatenate(pairs)
+    pairs = pairs[_same_plane_at_vertices(pairs, planes, xy, offsets)]
+    if not len(pairs):
+        return planes
+    # Connected groups, by propagating the smallest number along the pairs.
+    label = np.arange(n)
+    a, b = pairs[:, 0], pairs[:, 1]
+    while True:
+        before = label.copy()
+        low = np.minimum(label[a], label[b])
+        np.minimum.at(label, a, low)
+        np.minimum.at(label, b, low)
+        label = label[label]
+        if (label == before).all():
+            break
+    return planes[label]
+
+
+_STABLE_SORT_BELOW = 512
+
+
+def stable_argsort(values: np.ndarray) -> np.ndarray:
+    """np.argsort(values, kind="stable"), several times faster.
+
+    numpy's quicksort is vectorized (x86-simd-sort) and its stable sort is
+    not; the two orders differ only within runs of equal values (or of
+    NaNs), which are put back in index order here.  (Below some hundreds of
+    values the stable sort is the faster.)
+    """
+    if len(values) < _STABLE_SORT_BELOW:
+        return np.argsort(values, kind="stable")
+    order = np.argsort(values)
+    ranked = values[order]
+    same = ranked[1:] == ranked[:-1]
+    if len(ranked) and np.isnan(ranked[-1]):  # NaNs sort last: one run there
+        same |= np.isnan(ranked[:-1])
+    if not same.any():
+        return order
+    # Each run of equal values: its positions, by run and then by index.
+    in_run = np.zeros(len(order), dtype=bool)
+    in_run[1:] |= same
+    in_run[:-1] |= same
+    run = np.cumsum(np.concatenate([[True], ~same]))
+    at = np.flatnonzero(in_run)
+    order[at] = order[at][np.lexsort((order[at], run[at]))]
+    return order
+
+
+def _same_plane_at_vertices(pairs, planes, xy, offsets) -> np.ndarray:
+    """For pairs (i, j): do the keys of planes i and j agree at every vertex of both?"""
+    counts = np.diff(offsets)
+    ok = np.ones(len(pairs), dtype=bool)
+    for own, other in ((0, 1), (1, 0)):
+        k, o = pairs[:, own], pairs[:, other]
+        n_v = counts[k]
+        vertex = np.repeat(offsets[k], n_v) + (np.arange(n_v.sum()) - np.repeat(np.cumsum(n_v) - n_v, n_v))
+        x, y = xy[vertex, 0], xy[vertex, 1]
+        pk, po = planes[np.repeat(k, n_v)], planes[np.repeat(o, n_v)]
+        key_k = pk[:, 0] * x + pk[:, 1] * y + pk[:, 2]
+        key_o = po[:, 0] * x + po[:, 1] * y + po[:, 2]
+        bad = np.abs(key_k - key_o) > COPLANAR_TOLERANCE * np.maximum(np.abs(key_k), np.abs(key_o))
+        ok &= np.add.reduceat(bad, np.concatenate([[0], np.cumsum(n_v)[:-1]])) == 0
+    return ok

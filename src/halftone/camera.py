@@ -24,14 +24,6 @@ from halftone import kernel
 from halftone.kernel import KernelPolygons
 from halftone.scene import Camera
 
-# Polygons whose depths agree within this fraction at all their vertices are
-# taken to lie in one plane and share its depth key (see _share_coplanar_planes);
-# the candidates are those whose scaled key coefficients agree within the
-# window, among this many neighbours in sorted order.
-COPLANAR_TOLERANCE = 1e-10
-_COPLANAR_WINDOW = 1e-8
-_COPLANAR_NEIGHBOURS = 8
-
 
 @dataclass(frozen=True)
 class View:
@@ -181,119 +173,19 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
 
     Sums run over a polygon's vertices in order from the first; lengths of
     normals are taken without overflow or underflow (vectors.vector_lengths).
-    Then polygons in one plane are given one depth plane
-    (_share_coplanar_planes).  tests/projection_reference.py is the same in
-    numpy.
+    Then polygons in one plane are given one depth plane (csrc/coplanar.c):
+    each polygon's plane is fitted to its own vertices, so two polygons in one
+    plane get keys that differ in their last bits, and which is nearer would
+    be decided by rounding.  Polygons whose keys agree within 1e-10
+    (relative) at every vertex of both (candidates: among the 8 neighbours in
+    the order of their constant coefficients scaled to the image, within
+    1e-8 there and in the slopes) take the plane of the lowest-numbered of
+    their group; the kernel's tie rule (lower number wins) then decides, as
+    documented.  tests/projection_reference.py is the same in numpy.
     """
     p = kernel.project(vertices, offsets, view, hidden)
-    planes = _share_coplanar_planes(p.planes, p.xy, p.offsets, view.width, view.height)
     return ScreenPolygons(
-        kernel=KernelPolygons(xy=p.xy, offsets=p.offsets, planes=planes),
+        kernel=KernelPolygons(xy=p.xy, offsets=p.offsets, planes=p.planes),
         source_index=p.source, normals=p.normals, plane_h=p.h, view=view,
         dropped=p.dropped, culled_behind=p.culled_behind, culled_outside=p.culled_outside,
         culled_hidden=p.culled_hidden)
-
-
-def _share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarray,
-                           width: int, height: int) -> np.ndarray:
-    """Give polygons that lie in one plane the same depth plane, bit for bit.
-
-    Each polygon's plane is fitted to its own vertices, so two polygons in one
-    plane get keys that differ in the last bits, and which of them is nearer
-    at a pixel would be decided by rounding.  Here polygons whose keys agree
-    within COPLANAR_TOLERANCE (relative) at every vertex of both are joined,
-    and every polygon of a group takes the plane of its lowest-numbered one:
-    their keys are then equal, and the kernel's tie rule (lower number wins)
-    decides, as documented.
-
-    Candidates are found without comparing all pairs: the coefficients scaled
-    to the image, sorted by the constant one, compared with the few sorted
-    neighbours before each.
-    """
-    n = len(planes)
-    if n < 2:
-        return planes
-    scale = np.abs(planes[:, 0]) * width + np.abs(planes[:, 1]) * height + np.abs(planes[:, 2])
-    image = np.array([width, height])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        constant = planes[:, 2] * (1.0 / scale)
-    order = _stable_argsort(constant)
-    constant = constant[order]
-    pairs = []
-    for lag in range(1, min(_COPLANAR_NEIGHBOURS, n - 1) + 1):
-        at = np.flatnonzero(constant[lag:] - constant[:-lag] <= _COPLANAR_WINDOW)
-        if not len(at):
-            break  # sorted: no closer pairs at larger lags
-        i, j = order[at], order[at + lag]
-        # The slopes, scaled likewise, only for the few candidates.
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slope_i = planes[i, :2] * (image / scale[i, None])
-            slope_j = planes[j, :2] * (image / scale[j, None])
-        close = np.all(np.abs(slope_j - slope_i) <= _COPLANAR_WINDOW, axis=1)
-        if close.any():
-            pairs.append(np.stack([i[close], j[close]], axis=1))
-    if not pairs:
-        return planes
-    pairs = np.concatenate(pairs)
-    pairs = pairs[_same_plane_at_vertices(pairs, planes, xy, offsets)]
-    if not len(pairs):
-        return planes
-    # Connected groups, by propagating the smallest number along the pairs.
-    label = np.arange(n)
-    a, b = pairs[:, 0], pairs[:, 1]
-    while True:
-        before = label.copy()
-        low = np.minimum(label[a], label[b])
-        np.minimum.at(label, a, low)
-        np.minimum.at(label, b, low)
-        label = label[label]
-        if (label == before).all():
-            break
-    return planes[label]
-
-
-_STABLE_SORT_BELOW = 512
-
-
-def _stable_argsort(values: np.ndarray) -> np.ndarray:
-    """np.argsort(values, kind="stable"), several times faster.
-
-    numpy's quicksort is vectorized (x86-simd-sort) and its stable sort is
-    not; the two orders differ only within runs of equal values (or of
-    NaNs), which are put back in index order here.  (Below some hundreds of
-    values the stable sort is the faster.)
-    """
-    if len(values) < _STABLE_SORT_BELOW:
-        return np.argsort(values, kind="stable")
-    order = np.argsort(values)
-    ranked = values[order]
-    same = ranked[1:] == ranked[:-1]
-    if len(ranked) and np.isnan(ranked[-1]):  # NaNs sort last: one run there
-        same |= np.isnan(ranked[:-1])
-    if not same.any():
-        return order
-    # Each run of equal values: its positions, by run and then by index.
-    in_run = np.zeros(len(order), dtype=bool)
-    in_run[1:] |= same
-    in_run[:-1] |= same
-    run = np.cumsum(np.concatenate([[True], ~same]))
-    at = np.flatnonzero(in_run)
-    order[at] = order[at][np.lexsort((order[at], run[at]))]
-    return order
-
-
-def _same_plane_at_vertices(pairs, planes, xy, offsets) -> np.ndarray:
-    """For pairs (i, j): do the keys of planes i and j agree at every vertex of both?"""
-    counts = np.diff(offsets)
-    ok = np.ones(len(pairs), dtype=bool)
-    for own, other in ((0, 1), (1, 0)):
-        k, o = pairs[:, own], pairs[:, other]
-        n_v = counts[k]
-        vertex = np.repeat(offsets[k], n_v) + (np.arange(n_v.sum()) - np.repeat(np.cumsum(n_v) - n_v, n_v))
-        x, y = xy[vertex, 0], xy[vertex, 1]
-        pk, po = planes[np.repeat(k, n_v)], planes[np.repeat(o, n_v)]
-        key_k = pk[:, 0] * x + pk[:, 1] * y + pk[:, 2]
-        key_o = po[:, 0] * x + po[:, 1] * y + po[:, 2]
-        bad = np.abs(key_k - key_o) > COPLANAR_TOLERANCE * np.maximum(np.abs(key_k), np.abs(key_o))
-        ok &= np.add.reduceat(bad, np.concatenate([[0], np.cumsum(n_v)[:-1]])) == 0
-    return ok

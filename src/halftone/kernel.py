@@ -380,9 +380,38 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
             break
     _check("ht_project", status)
     k, m = out.n_polygons, out.n_vertices
-    return Projection(xy[:m], out_offsets[: k + 1], planes[:k], normals[:k], h[:k], source[:k],
+    xy, out_offsets, planes = xy[:m], out_offsets[: k + 1], planes[:k]
+    share_coplanar_planes(planes, xy, out_offsets, view.width, view.height)
+    return Projection(xy, out_offsets, planes, normals[:k], h[:k], source[:k],
                       int(out.dropped), int(out.culled_behind), int(out.culled_outside),
                       int(out.culled_hidden))
+
+
+def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarray,
+                          width: int, height: int) -> int:
+    """Give polygons in one plane the plane of the lowest-numbered of them, in
+    place (csrc/coplanar.c); returns how many took another's plane.
+
+    planes (n, 3) is C-contiguous float64, written over; xy (m, 2) and
+    offsets (n+1,) as for KernelPolygons; width, height: the image's.
+    """
+    if not (planes.dtype == np.float64 and planes.flags.c_contiguous and planes.ndim == 2
+            and planes.shape[1:] == (3,)):
+        raise ValueError("planes: expected a C-contiguous float64 array of shape (n, 3)")
+    xy = _as_c(xy, np.float64, (2,), "xy")
+    offsets = _as_c(offsets, np.int64, (), "offsets")
+    n = planes.shape[0]
+    if len(offsets) != n + 1:
+        raise ValueError(f"offsets: expected {n + 1} values, got {len(offsets)}")
+    size = lib.ht_coplanar_scratch_size(n)
+    scratch = np.empty(size, dtype=np.uint8)
+    shared = ffi.new("int64_t *")
+    status = lib.ht_share_coplanar_planes(
+        ffi.from_buffer("double[]", planes), ffi.from_buffer("double[]", xy),
+        ffi.from_buffer("int64_t[]", offsets), n, xy.shape[0], width, height,
+        ffi.from_buffer(scratch), size, shared)
+    _check("ht_share_coplanar_planes", status)
+    return int(shared[0])
 
 
 def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
