@@ -87,3 +87,22 @@ def test_distinct_is_numpys_unique_for_small_codes():
         for dtype in (np.int8, np.int32, np.int64):
             values = rng.integers(0, 7, n).astype(dtype)
             assert np.array_equal(distinct(values), np.unique(values))
+
+
+def test_translucency_is_found_per_polygon_and_all_opaque_is_none():
+    opaque = parse_scene({"polygons": [TRI, TRI]})
+    assert opaque.material_of_all().translucent() is None
+    glass = parse_scene({"polygons": [TRI, TRI], "material": {"opacity": 0.5}})
+    assert glass.material_of_all().translucent().tolist() == [True, True]
+    one = parse_scene({"polygons": [TRI, {**TRI, "material": {"opacity": 0.25}}, TRI]})
+    assert one.material_of_all().translucent().tolist() == [False, True, False]
+    unused = parse_scene({"polygons": [TRI], "materials": {"glass": {"opacity": 0.5}}})
+    assert unused.material_of_all().translucent() is None
+
+
+def test_a_scene_is_gray_only_if_every_colour_is_whichever_comes_first():
+    colour = [0.2, 0.4, 0.6]
+    for colours in ([0.3, colour], [colour, 0.3], [0.3, 0.3, [0.5, 0.5, 0.5000001]]):
+        polygons = [{**TRI, "color": c} for c in colours]
+        assert not parse_scene({"polygons": polygons}).is_gray
+    assert parse_scene({"polygons": [{**TRI, "color": c} for c in (0.3, [0.5, 0.5, 0.5])]}).is_gray

@@ -87,6 +87,16 @@ class MaterialTable:
             return np.array(values)[self.index]
         return np.array(values, dtype=np.float64)[self.index]
 
+    def translucent(self) -> Optional[np.ndarray]:
+        """Bool (n,) of the polygons with opacity < 1, or None when all are
+        opaque: decided on the few materials, without an array per polygon
+        when none is translucent."""
+        see_through = np.array([e.opacity < 1.0 for e in self.entries])
+        if not see_through.any():
+            return None
+        mask = see_through[self.index]
+        return mask if mask.any() else None
+
     def code(self, name: str, names: tuple) -> np.ndarray:
         """A string parameter as int8 codes into ``names``, per polygon."""
         return np.array([names.index(getattr(e, name)) for e in self.entries], dtype=np.int8)[self.index]

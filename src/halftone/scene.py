@@ -94,7 +94,10 @@ class Scene:
         """True when every colour in the scene is a gray, so the picture is too."""
         def gray(rgb: np.ndarray) -> bool:
             rgb = np.asarray(rgb).reshape(-1, 3)
-            return bool(np.all(rgb == rgb[:, :1]))
+            if len(rgb) and not rgb[0, 0] == rgb[0, 1] == rgb[0, 2]:
+                return False  # most colour scenes say so at their first colour
+            r = rgb[:, 0]
+            return bool(np.array_equal(r, rgb[:, 1]) and np.array_equal(r, rgb[:, 2]))
         return (gray(self.background) and gray(self.colors)
                 and all(gray(light.color) for light in self.lights)
                 and all(gray(c) for c in self.extra_colors()))

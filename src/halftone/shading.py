@@ -92,14 +92,18 @@ def translucent_polygons(scene: Scene, screen: ScreenPolygons, mode: Optional[st
     """Bool (n,) of the screen polygons the kernel must layer (opacity < 1), or None."""
     if resolve_mode(scene, mode) == "lines" or len(screen.source_index) == 0:
         return None
-    return translucent(scene.material_of_all().column("opacity")[screen.source_index])
+    see_through = scene.material_of_all().translucent()
+    if see_through is None:
+        return None
+    mask = see_through[screen.source_index]
+    return mask if mask.any() else None
 
 
 def opaque_polygons(scene: Scene, mode: Optional[str] = None) -> Optional[np.ndarray]:
     """Bool (n,) of the scene polygons that hide what is behind them, or None when all do."""
     if resolve_mode(scene, mode) == "lines" or scene.n_polygons == 0:
         return None
-    see_through = translucent(scene.material_of_all().column("opacity"))
+    see_through = scene.material_of_all().translucent()
     return None if see_through is None else ~see_through
 
 
@@ -181,7 +185,8 @@ def _shape(image: np.ndarray, height: int, width: int, gray: bool) -> np.ndarray
 
 def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarray:
     """Each screen polygon's own colour, and the background last."""
-    rgb = np.concatenate([scene.colors[screen.source_index], scene.background[None, :]])
+    # (take(): several times faster than indexing with an array)
+    rgb = np.concatenate([np.take(scene.colors, screen.source_index, axis=0), scene.background[None, :]])
     return rgb[:, :channels] if channels == 1 else rgb
 
 
