@@ -102,8 +102,9 @@ static size_t slot_of(const double *p, size_t slots)
 
 /* Vertices ahead of the one being joined whose slots are fetched into the
  * cache meanwhile: a mesh's table is megabytes, and without this a third of
- * the whole pass waited on its probes. */
-enum { PREFETCH_AHEAD = 16 };
+ * the whole pass waited on its probes.  Halfway there, the vertex a slot
+ * already holds is fetched too, which the probe compares with. */
+enum { PREFETCH_AHEAD = 16, PREFETCH_HELD = 8 };
 
 #if defined(__GNUC__) || defined(__clang__)
 #define PREFETCH(address) __builtin_prefetch(address)
@@ -131,6 +132,10 @@ static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots,
             const size_t later = slot_of(p + 3 * PREFETCH_AHEAD, slots);
             PREFETCH(&table[later]);
             ahead[i % PREFETCH_AHEAD] = later;
+        }
+        if (i + PREFETCH_HELD < nv) {
+            const int32_t held = table[ahead[(i + PREFETCH_HELD) % PREFETCH_AHEAD]];
+            if (held >= 0) PREFETCH(xyz + 3 * (size_t)held);
         }
         for (;;) {
             const int32_t j = table[s];
