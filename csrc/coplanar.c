@@ -111,7 +111,7 @@ int ht_share_coplanar_planes(double *planes, const double *xy, const int64_t *of
                              int64_t n_polygons, int64_t n_vertices, int32_t width, int32_t height,
                              void *scratch, size_t scratch_size, int64_t *n_shared)
 {
-    if (!n_shared || n_polygons < 0 || n_vertices < 0 || (n_polygons > 0 && (!planes || !offsets))
+    if (!n_shared || !offsets || n_polygons < 0 || n_vertices < 0 || (n_polygons > 0 && !planes)
         || (n_vertices > 0 && !xy))
         return HT_ERR_ARGUMENT;
     *n_shared = 0;

@@ -1,13 +1,13 @@
 /* project.c - world polygons to screen polygons with linear depth keys.
  *
- * halftone/camera.py gives the conventions and the reasons; this is its
+ * halftone/camera.py gives the conventions and the reasons; this is the
  * arithmetic, one polygon at a time, so a scene costs one call instead of
  * some hundred numpy calls (most of a small scene's render) and a mesh's
- * vertices are read once.  Every quantity is computed in the order written
- * in camera.py's docstrings and tests/numpy_projection.py (the reference the
- * tests compare with bit for bit): sums run over a polygon's vertices in
- * order from the first, and no product is fused with a sum
- * (-ffp-contract=off), so the same scene gives the same bits everywhere.
+ * vertices are read once.  Every quantity is computed in the order
+ * tests/projection_reference.py (the numpy reading the tests compare with
+ * bit for bit) writes it: sums run over a polygon's vertices in order from
+ * the first, and no product is fused with a sum (-ffp-contract=off), so the
+ * same scene gives the same bits everywhere.
  *
  * For each polygon not hidden: its vertices to view space; left out if
  * wholly behind the near plane, cut there if it crosses it
@@ -22,7 +22,7 @@
 
 #include "halftone.h"
 
-/* camera.py's constants, with its reasons there. */
+/* The constants camera.project_polygons's docstring gives the reasons for. */
 static const double DEGENERATE_AREA = 1e-12;
 static const double FAN_CHECK_AREA = 1e-2;
 static const double EDGE_ON_SINE = 1e-12;
@@ -45,7 +45,7 @@ static double vector_length(double x, double y, double z)
     return ldexp(sqrt(sx * sx + sy * sy + sz * sz), e);
 }
 
-/* camera._near_crossing: where a-b crosses zv = near, interpolated from the
+/* Where a-b crosses zv = near, interpolated from the
  * end nearer the plane (the lexicographically smaller at a tie), so that an
  * edge shared by two polygons is cut at one point for both. */
 static void near_crossing(const double *a, const double *b, double near, double *point)
@@ -69,7 +69,7 @@ static void near_crossing(const double *a, const double *b, double near, double 
     point[2] = near;  /* exactly on the plane, whatever the rounding */
 }
 
-/* camera._clip_near: the part of poly (m points) with zv >= near, into out;
+/* The part of poly (m points) with zv >= near, into out;
  * returns its number of points (at most 3m/2 + 1). */
 static int64_t clip_near(const double *poly, int64_t m, double near, double *out)
 {
@@ -90,7 +90,7 @@ static int64_t clip_near(const double *poly, int64_t m, double near, double *out
     return n;
 }
 
-/* camera._longest_fan_cross: the longest cross product of the fan from
+/* The longest cross product of the fan from
  * poly's first point (the first of equal lengths), and its length. */
 static double longest_fan_cross(const double *p, int64_t m, double *best)
 {
@@ -109,7 +109,7 @@ static double longest_fan_cross(const double *p, int64_t m, double *best)
     return best_length;
 }
 
-/* A polygon's plane in view space (camera._planes): unit normal, offset h
+/* A polygon's plane in view space: unit normal, offset h
  * (unit . X = h) and the point the edge-on test measures from; 0 when it
  * has no area. */
 static int plane_of(const double *p, int64_t m, double *unit, double *h, double *near_point)
@@ -279,7 +279,7 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
             continue;
         }
 
-        /* Depth key coefficients (camera._depth_planes). */
+        /* Depth key coefficients, key = A sx + B sy + C. */
         double k0, kp, kq;
         if (view->perspective) {  /* n . (p zv, q zv, zv) = h => -1/zv = -(nx p + ny q + nz) / h */
             k0 = -unit[2] / h, kp = -unit[0] / h, kq = -unit[1] / h;

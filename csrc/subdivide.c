@@ -1062,6 +1062,7 @@ typedef struct job {
     int8_t *tag_inside;
     int32_t *surround;
     int64_t entries_before, segments_before;   /* frontier-phase records before it */
+    int64_t fragments_before;                  /* ... and fragments (one-line squares') */
     int64_t offset, capacity;                  /* its region of the output arrays */
     int64_t fragment_offset, fragment_capacity;
     int64_t n_entries, n_segments, n_fragments;
@@ -1203,6 +1204,7 @@ static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t 
     }
     j->entries_before = s->out->n_entries;
     j->segments_before = s->out->n_segments;
+    j->fragments_before = s->out->n_fragments;
     const int64_t w = x0 + size <= s->width ? size : s->width - x0;
     const int64_t h = y0 + size <= s->height ? size : s->height - y0;
     j->capacity = w * h;
@@ -1282,16 +1284,23 @@ void ht__add_stats(ht_stats *into, const ht_stats *from)
     into->aa_exact_fallbacks += from->aa_exact_fallbacks;
 }
 
-/* Run the saved jobs on threads and put every record back in prefix order. */
+/* Run the saved jobs on threads and put every record back in prefix order.
+ * The frontier phase's fragments (from one-line squares above the
+ * frontier, with anti-aliasing) are the last nf of out->fragments. */
 static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_out,
                      ht_display_file *out, ht_stats *stats)
 {
-    int64_t offset = t->reserve, fragment_offset = 0;
+    const int64_t nf = frontier_out->n_fragments;
+    const ht_fragment *frontier_fragments = nf ? out->fragments + out->fragments_capacity - nf : NULL;
+    int64_t offset = t->reserve, fragment_offset = nf;
     /* Fragments: each job a share of the room by its pixels and the
-     * polygons it inherits.  A tile along a mesh's silhouette holds a few
-     * fragments for each small face there, more than its pixels' share, and
-     * a job that runs out of room has the whole subdivision run again with
-     * more (kernel.subdivide). */
+     * polygons it inherits, after room for the frontier's fragments to be
+     * put between them (so that no job's are written over before they are
+     * moved) and before where those wait.  A tile along a mesh's silhouette
+     * holds a few fragments for each small face there, more than its
+     * pixels' share, and a job that runs out of room has the whole
+     * subdivision run again with more (kernel.subdivide). */
+    const int64_t room = out->fragments ? out->fragments_capacity - 2 * nf : 0;
     int64_t weights = 0;
     for (int64_t i = 0; i < t->n_jobs; i++) weights += t->jobs[i].capacity + t->jobs[i].n_items;
     for (int64_t i = 0; i < t->n_jobs; i++) {
@@ -1299,8 +1308,8 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
         j->offset = offset;
         offset += j->capacity;
         j->fragment_offset = fragment_offset;
-        j->fragment_capacity = out->fragments && weights > 0
-            ? (int64_t)((double)out->fragments_capacity * (double)(j->capacity + j->n_items) / (double)weights)
+        j->fragment_capacity = room > 0 && weights > 0
+            ? (int64_t)((double)room * (double)(j->capacity + j->n_items) / (double)weights)
             : 0;
         fragment_offset += j->fragment_capacity;
     }
@@ -1321,12 +1330,17 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
     pthread_mutex_destroy(&t->lock);
 
-    int64_t we = 0, wg = 0, wf = 0, te = 0, tg = 0;
+    /* Each write lands at or before what it copies, and before everything
+     * not yet copied: the frontier's waiting fragments lie beyond every
+     * job's room, and each job's room begins after nf plus its
+     * predecessors' rooms. */
+    int64_t we = 0, wg = 0, wf = 0, te = 0, tg = 0, tf = 0;
     for (int64_t i = 0; i < t->n_jobs; i++) {
         job *j = &t->jobs[i];
         if (j->status != HT_OK) return j->status;
         for (; te < j->entries_before; te++) out->entries[we++] = frontier_out->entries[te];
         for (; tg < j->segments_before; tg++) out->segments[wg++] = frontier_out->segments[tg];
+        for (; tf < j->fragments_before; tf++) out->fragments[wf++] = frontier_fragments[tf];
         memmove(out->entries + we, out->entries + j->offset, (size_t)j->n_entries * sizeof(ht_entry));
         we += j->n_entries;
         if (j->n_segments) {
@@ -1343,6 +1357,7 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     }
     for (; te < frontier_out->n_entries; te++) out->entries[we++] = frontier_out->entries[te];
     for (; tg < frontier_out->n_segments; tg++) out->segments[wg++] = frontier_out->segments[tg];
+    for (; tf < nf; tf++) out->fragments[wf++] = frontier_fragments[tf];
     out->n_entries = we;
     out->n_segments = wg;
     out->n_fragments = wf;
@@ -1466,7 +1481,12 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     p += slots * sizeof(int8_t);
     p = (char *)(((uintptr_t)p + 15) & ~(uintptr_t)15);
     ht_display_file frontier_out;
-    memset(&frontier_out, 0, sizeof frontier_out);  /* no fragments above pixel size */
+    memset(&frontier_out, 0, sizeof frontier_out);
+    /* With anti-aliasing, a one-line square above the frontier gives the
+     * pixels along its line fragments: written at the start of the output,
+     * then moved to its end (below) to wait for their places. */
+    frontier_out.fragments = out->fragments;
+    frontier_out.fragments_capacity = out->fragments ? out->fragments_capacity : 0;
     frontier_out.entries = (ht_entry *)p;
     frontier_out.entries_capacity = t.reserve;
     frontier_out.n_entries = 0;
@@ -1482,6 +1502,11 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     t.final_out = out;
     visit(&s, 0, 0, 0, root, 0, 0, 0, listed, 0);
     if (s.status != HT_OK) return s.status;
+    const int64_t nf = frontier_out.n_fragments;
+    if (nf > 0) {
+        if (2 * nf > out->fragments_capacity) return HT_ERR_CAPACITY;  /* again, with more room */
+        memmove(out->fragments + out->fragments_capacity - nf, out->fragments, (size_t)nf * sizeof(ht_fragment));
+    }
     s.frontier_level = -1;  /* the jobs' copies of s visit everything */
     return run_tiles(&t, threads, &frontier_out, out, stats);
 }

@@ -170,7 +170,7 @@ def test_the_map_is_the_same_with_anti_aliasing(method):
 def test_threads_change_nothing_with_anti_aliasing(method, aa):
     d = random_scene(6, n_polygons=200, projection="perspective", width=160, height=120)
     scene = parse_scene(d)
-    one = render(scene, RenderOptions(aa=aa, method=method))
+    one = render(scene, RenderOptions(aa=aa, method=method, threads=1))
     assert len(one.display_file.fragments) > 0
     for threads in (2, 3):
         many = render(scene, RenderOptions(aa=aa, method=method, threads=threads))
@@ -179,6 +179,28 @@ def test_threads_change_nothing_with_anti_aliasing(method, aa):
         assert one.display_file.fragments.tobytes() == many.display_file.fragments.tobytes()
         for name in ("aa_pixels", "aa_tests", "aa_exact_fallbacks"):
             assert one.stats[name] == many.stats[name]
+
+
+@pytest.mark.parametrize("aa", [1, 3, "exact"])
+@pytest.mark.parametrize("size", [(64, 64), (96, 72), (128, 40)])
+def test_one_line_squares_above_the_threads_tiles_keep_their_fragments(aa, size):
+    # A long straight edge: the edge method resolves squares larger than the
+    # threads' tiles as one line, before any tile runs, and the pixels along
+    # it get fragments there too (these once overflowed room the first phase
+    # did not have, however much the caller gave).
+    width, height = size
+    half = width / 2
+    triangle = {"vertices": [[-half, -height, 0], [half, -height, 0], [half, height, 0]], "color": 1.0}
+    scene = parse_scene({"width": width, "height": height, "mode": "flat", "background": 0,
+                         "camera": {"projection": "orthographic", "scale": height / 2},
+                         "polygons": [triangle]})
+    one = render(scene, RenderOptions(aa=aa, method="edge", threads=1))
+    assert len(one.display_file.segments) > 0 and len(one.display_file.fragments) > 0
+    for threads in (2, 4):
+        many = render(scene, RenderOptions(aa=aa, method="edge", threads=threads))
+        assert np.array_equal(one.image, many.image)
+        for part in ("entries", "segments", "fragments"):
+            assert getattr(one.display_file, part).tobytes() == getattr(many.display_file, part).tobytes()
 
 
 @pytest.mark.parametrize("method", METHODS)

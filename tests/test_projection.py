@@ -16,6 +16,7 @@ from halftone.errors import KernelError
 from halftone.scene import Camera, load_scene, parse_scene
 
 import projection_reference
+from projection_scenes import random_projection_scene
 
 WIDTH, HEIGHT = 64, 48
 
@@ -272,3 +273,73 @@ def test_the_projection_refuses_what_it_cannot_read():
         kernel.project(bad, np.array([0, 3], dtype=np.int64), view)
     empty = kernel.project(np.zeros((0, 3)), np.zeros(1, dtype=np.int64), view)
     assert len(empty.offsets) == 1 and len(empty.xy) == 0
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_scenes_of_every_kind_give_the_numpy_readings_bits(seed):
+    # Exact ties of distance to the near plane, corners on it, -0.0, polygons
+    # of one repeated point, zigzags across the plane, 1e-130 to 1e99.
+    rng = np.random.default_rng(seed)
+    done = 0
+    while done < 60:
+        drawn = random_projection_scene(rng)
+        if drawn is None:
+            continue
+        _both(*drawn)
+        done += 1
+
+
+def _upright_orthographic(size: int = 64) -> Camera:
+    # One view unit one pixel, exactly: sx = x + 32, sy = 32 - y.
+    return Camera(eye=np.array([0.0, 0.0, 10.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]),
+                  projection="orthographic", scale=size / 2)
+
+
+def test_a_polygon_touching_the_image_from_outside_is_kept_and_one_beyond_is_not():
+    view = make_view(_upright_orthographic(), 64, 64)
+    assert (view.ax, view.bx, view.ay, view.by) == (1.0, -32.0, -1.0, 32.0)
+
+    def tri(x0, x1, y0, y1):
+        return np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]])
+
+    touching = [tri(-40, -32, 0, 5), tri(32, 40, 0, 5), tri(0, 5, 32, 40), tri(0, 5, -40, -32)]
+    beyond = [tri(-40, -32.5, 0, 5), tri(32.5, 40, 0, 5), tri(0, 5, 32.5, 40), tri(0, 5, -40, -32.5)]
+    for polys, kept in ((touching, 4), (beyond, 0)):
+        vertices = np.concatenate(polys)
+        screen = _both(vertices, np.arange(0, 13, 3, dtype=np.int64), view)
+        assert screen.kernel.n_polygons == kept and screen.culled_outside == 4 - kept
+
+
+def test_a_polygon_of_one_repeated_point_is_dropped():
+    view = make_view(_upright_orthographic(), 64, 64)
+    point = np.repeat([[1.0, 2.0, 0.0]], 4, axis=0)
+    line = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [3.0, 3.0, 0.0]])
+    screen = _both(np.concatenate([point, line]), np.array([0, 4, 7], dtype=np.int64), view)
+    assert screen.dropped == 2 and screen.kernel.n_polygons == 0
+
+
+def test_a_corner_exactly_on_the_near_plane_stays_a_corner_of_the_cut_polygon():
+    # Upright perspective camera: view depth is 6 - z exactly.  One corner on
+    # the plane zv = near, one in front, one behind: the cut keeps the corner
+    # on the plane and adds one crossing.
+    camera = Camera(eye=np.array([0.0, 0.0, 6.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]),
+                    near=0.5)
+    view = make_view(camera, WIDTH, HEIGHT)
+    on, front, behind = [0.3, 0.1, 5.5], [-0.7, 0.4, 2.0], [0.9, -0.6, 5.9]
+    screen = _both(np.array([on, front, behind]), np.array([0, 3], dtype=np.int64), view)
+    assert np.diff(screen.kernel.offsets).tolist() == [4]
+
+
+def test_an_edge_equally_far_either_side_of_the_near_plane_is_cut_from_its_lower_end():
+    # zv = near + d and near - d: a tie, broken by comparing the ends'
+    # coordinates, so that the shared edge of two polygons, run either way,
+    # is cut at one point.
+    camera = Camera(eye=np.array([0.0, 0.0, 6.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]),
+                    near=0.5)
+    view = make_view(camera, WIDTH, HEIGHT)
+    a, b = [0.1234567, -0.3141592, 5.25], [-0.2718281, 0.1414213, 5.75]  # zv 0.75 and 0.25
+    c, d = [0.6, 0.5, 2.0], [-0.6, -0.5, 2.0]
+    screen = _both(np.array([a, b, c, b, a, d]), np.array([0, 3, 6], dtype=np.int64), view)
+    xy, offsets = screen.kernel.xy, screen.kernel.offsets
+    first, second = (set(map(tuple, xy[offsets[i]:offsets[i + 1]])) for i in range(2))
+    assert len(first & second) == 2

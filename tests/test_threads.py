@@ -6,9 +6,9 @@ from click.testing import CliRunner
 
 from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
-from halftone.render import (THREADS_MAX_POLYGONS_PER_PIXEL, THREADS_MIN_POLYGONS,
-                             THREADS_MIN_POLYGONS_AA, RenderOptions, automatic_threads,
-                             available_cores, render)
+from halftone.render import (THREADS_MAX_POLYGONS_PER_PIXEL, THREADS_MIN_PIXELS_AA,
+                             THREADS_MIN_POLYGONS, THREADS_MIN_POLYGONS_AA, RenderOptions,
+                             automatic_threads, available_cores, render)
 from halftone.scene import parse_scene
 
 
@@ -28,6 +28,9 @@ def test_anti_aliasing_takes_threads_from_fewer_polygons():
         assert automatic_threads(THREADS_MIN_POLYGONS_AA - 1, 512 * 512, aa=aa) == 1
         assert automatic_threads(THREADS_MIN_POLYGONS_AA, 512 * 512, aa=aa) == cores
     assert automatic_threads(THREADS_MIN_POLYGONS_AA, 512 * 512) == 1  # without, not yet
+    # and not on small pictures, whose tiles are too few to share out
+    assert automatic_threads(THREADS_MIN_POLYGONS, THREADS_MIN_PIXELS_AA - 1, aa=1) == 1
+    assert automatic_threads(THREADS_MIN_POLYGONS, THREADS_MIN_PIXELS_AA, aa=1) == cores
 
 
 def test_small_pictures_of_many_polygons_take_one_thread():

@@ -98,7 +98,10 @@ def _unit(v: list) -> list:
     two, which changes no bit of the result (as vectors.vector_lengths)."""
     squares = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
     if not 2.0 ** -960 <= squares <= 2.0 ** 960:
-        exponent = math.frexp(max(abs(v[0]), abs(v[1]), abs(v[2])))[1]
+        largest = max(abs(v[0]), abs(v[1]), abs(v[2]))
+        if not 0 < largest < math.inf:
+            raise ValueError(f"camera: no direction from the vector {v} (parse_scene refuses such cameras)")
+        exponent = math.frexp(largest)[1]
         v = [math.ldexp(c, -exponent) for c in v]
         squares = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
     length = math.sqrt(squares)

@@ -6,6 +6,7 @@ output memory is allocated here, as the header's ``*_size()`` functions ask.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple, Optional
 
@@ -336,9 +337,13 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
     points = _as_c(points, np.float64, (3,), "points")
     offsets = _as_c(offsets, np.int64, (), "offsets")
     n = len(offsets) - 1
-    if n < 0 or (n and offsets[-1] != points.shape[0]):
-        raise ValueError(f"offsets end at {offsets[-1] if n >= 0 else None}, "
-                         f"but there are {points.shape[0]} points")
+    if n < 0:
+        raise ValueError("offsets: expected at least one value (0 for no polygons)")
+    if offsets[-1] != points.shape[0]:
+        raise ValueError(f"offsets end at {offsets[-1]}, but there are {points.shape[0]} points")
+    numbers = [*view.eye, *np.ravel(view.basis), view.near, view.ax, view.bx, view.ay, view.by]
+    if not all(math.isfinite(float(c)) for c in numbers):
+        raise ValueError("the view's eye, axes and scales must be finite")
     size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0])
     if n and size == 0:
         raise ValueError("offsets must start at 0 and give every polygon 3 points or more")
@@ -395,9 +400,9 @@ def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarra
     planes (n, 3) is C-contiguous float64, written over; xy (m, 2) and
     offsets (n+1,) as for KernelPolygons; width, height: the image's.
     """
-    if not (planes.dtype == np.float64 and planes.flags.c_contiguous and planes.ndim == 2
-            and planes.shape[1:] == (3,)):
-        raise ValueError("planes: expected a C-contiguous float64 array of shape (n, 3)")
+    if not (planes.dtype == np.float64 and planes.flags.c_contiguous and planes.flags.writeable
+            and planes.ndim == 2 and planes.shape[1:] == (3,)):
+        raise ValueError("planes: expected a writeable C-contiguous float64 array of shape (n, 3)")
     xy = _as_c(xy, np.float64, (2,), "xy")
     offsets = _as_c(offsets, np.int64, (), "offsets")
     n = planes.shape[0]
@@ -407,7 +412,7 @@ def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarra
     scratch = np.empty(size, dtype=np.uint8)
     shared = ffi.new("int64_t *")
     status = lib.ht_share_coplanar_planes(
-        ffi.from_buffer("double[]", planes), ffi.from_buffer("double[]", xy),
+        ffi.from_buffer("double[]", planes, require_writable=True), ffi.from_buffer("double[]", xy),
         ffi.from_buffer("int64_t[]", offsets), n, xy.shape[0], width, height,
         ffi.from_buffer(scratch), size, shared)
     _check("ht_share_coplanar_planes", status)

@@ -59,8 +59,11 @@ THREADS_MIN_POLYGONS = 256
 #: second thread costs some 0.15 ms and pays from about a millisecond of
 #: subdivision.  Measured at 160x120, --aa 1 to exact, 1 thread against 2:
 #: 6 and 10 polygons 6-27% slower on two, 16 polygons 3-17% faster, 49
-#: polygons 14-33% faster.
+#: polygons 14-33% faster.  Below some 7000 pixels the tiles are too few to
+#: share out evenly: at 64x48, 49 polygons --aa exact were 40% slower on two,
+#: from 96x72 on 8-32% faster.
 THREADS_MIN_POLYGONS_AA = 16
+THREADS_MIN_PIXELS_AA = 96 * 72
 #: From this many polygons a pixel on, one thread too, without anti-aliasing:
 #: each thread's tiles start from a copy of the polygon lists, which then
 #: costs more than the tiles share out (measured on the benchmark's meshes:
@@ -80,12 +83,12 @@ def available_cores() -> int:
 
 def automatic_threads(n_polygons: int, pixels: int, aa=0) -> int:
     """Threads for one subdivision of n_polygons over a picture of ``pixels``:
-    one per core, but one for small scenes and (without anti-aliasing) for
-    small pictures of many polygons."""
+    one per core, but one for small scenes, for small anti-aliased pictures,
+    and (without anti-aliasing) for small pictures of many polygons."""
     if aa in (0, "0"):
         if n_polygons < THREADS_MIN_POLYGONS or n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
             return 1
-    elif n_polygons < THREADS_MIN_POLYGONS_AA:
+    elif n_polygons < THREADS_MIN_POLYGONS_AA or pixels < THREADS_MIN_PIXELS_AA:
         return 1
     return min(64, available_cores())
 

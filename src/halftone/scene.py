@@ -19,6 +19,7 @@ import numpy as np
 from halftone._fast_json import FastPolygons, decode_scene
 from halftone.errors import SceneError
 from halftone.limits import Limits, current_limits, non_planar, variable
+from halftone.vectors import vector_lengths
 from halftone.objects import PAPER_FORM_KEYS, paper_form_vertices, parse_objects
 from halftone import materials as _materials
 from halftone.atmosphere import Atmosphere, parse_atmosphere
@@ -342,6 +343,11 @@ def parse_scene(data: Any, source: str = "<scene>", base_dir: Optional[str] = No
                  overlay=parse_overlay(check, top.get("overlay"), len(offsets) - 1))
 
 
+def _length(v: np.ndarray) -> float:
+    """A 3-vector's length, without overflow or underflow."""
+    return float(vector_lengths(v[0:1], v[1:2], v[2:3])[0])
+
+
 def _parse_camera(check: _Checker, value) -> Camera:
     cam = check.object(value, "camera", _CAMERA_KEYS)
     eye = check.point(cam.get("eye", [0, 0, 5]), "camera.eye")
@@ -356,12 +362,12 @@ def _parse_camera(check: _Checker, value) -> Camera:
     scale = check.number(cam.get("scale", 1), "camera.scale", 0, lo_open=True)
     near = check.number(cam.get("near", 0.001), "camera.near", 0, lo_open=True)
     forward = target - eye
-    length = np.linalg.norm(forward)
+    length = _length(forward)  # (scaled: a camera 1e-200 across is still one)
     if not length > 0:
         check.fail("camera.target", "is the same point as camera.eye: no view direction")
-    if not np.linalg.norm(up) > 0:
+    if not _length(up) > 0:
         check.fail("camera.up", "is the zero vector")
-    sine = np.linalg.norm(np.cross(forward / length, up / np.linalg.norm(up)))
+    sine = np.linalg.norm(np.cross(forward / length, up / _length(up)))
     if sine < 1e-9:
         check.fail("camera.up", "is parallel to the view direction (target - eye)")
     return Camera(eye=eye, target=target, up=up, projection=projection,
