@@ -92,9 +92,8 @@ static int same_plane_at_vertices(const double *planes, const double *xy, const 
             const double key_k = pk[0] * x + pk[1] * y + pk[2];
             const double key_o = po[0] * x + po[1] * y + po[2];
             const double a = fabs(key_k), b = fabs(key_o);
-            /* (numpy's maximum: NaN if either is, and then not "bad") */
-            const double larger = isnan(a) || isnan(b) ? NAN : (a > b ? a : b);
-            if (fabs(key_k - key_o) > COPLANAR_TOLERANCE * larger) return 0;
+            /* (a NaN key makes the difference NaN, and the pair is not told apart) */
+            if (fabs(key_k - key_o) > COPLANAR_TOLERANCE * (a > b ? a : b)) return 0;
         }
     }
     return 1;
