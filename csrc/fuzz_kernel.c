@@ -504,6 +504,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             fail("ht_subdivide wants more scratch than ht_subdivide_scratch_size said");
         if (status < HT_OK || status > HT_ERR_TILING) fail("ht_subdivide: status out of range");
         statuses[status]++;
+        if (status == HT_ERR_CAPACITY && !short_scratch && cap == capacity && options.aa != 0) {
+            /* Out of fragment room: with room for a fragment per polygon and
+             * the background in every pixel, twice over, it must succeed
+             * (once it could not, above the threads' tiles). */
+            const int64_t room = 2 * (int64_t)options.width * options.height * (n + 1) + 64;
+            ht_display_file again = out;
+            again.n_entries = again.n_segments = again.n_fragments = 0;
+            again.fragments = xmalloc((size_t)room * sizeof *again.fragments);
+            again.fragments_capacity = room;
+            if (ht_subdivide(&polygons, &options, scratch, scratch_size, &again, NULL) == HT_ERR_CAPACITY)
+                fail("ht_subdivide: out of room with room for every fragment");
+            free(again.fragments);
+        }
         if (status == HT_OK) {
             if (out.n_entries < 0 || out.n_entries > cap || out.n_segments < 0 || out.n_segments > cap
                 || out.n_fragments < 0 || out.n_fragments > fragments)
