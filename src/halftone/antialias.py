@@ -13,14 +13,22 @@ from __future__ import annotations
 import numpy as np
 
 
-def composite(image: np.ndarray, fragments: np.ndarray, values: np.ndarray) -> np.ndarray:
+def fragment_pixels(fragments: np.ndarray, width: int) -> np.ndarray:
+    """The flat pixel index (y * width + x) of each fragment, int64."""
+    return fragments["y"].astype(np.int64) * width + fragments["x"]
+
+
+def composite(image: np.ndarray, fragments: np.ndarray, values: np.ndarray,
+              pixels: np.ndarray = None) -> np.ndarray:
     """Replace the fragments' pixels of ``image`` ((h, w) or (h, w, c)) by their
-    weighted sums; ``values`` (n, c) is each fragment's polygon's value there."""
+    weighted sums; ``values`` (n, c) is each fragment's polygon's value there
+    (``pixels``: their fragment_pixels, if already at hand)."""
     height, width = image.shape[:2]
     flat = image.reshape(height * width, -1)
     if not len(fragments):
         return image
-    pixels = fragments["y"].astype(np.int64) * width + fragments["x"]
+    if pixels is None:
+        pixels = fragment_pixels(fragments, width)
     weighted = values * fragments["weight"][:, None]
     # The kernel gives each pixel's fragments one after another: sum each run.
     starts = np.flatnonzero(np.concatenate(([True], pixels[1:] != pixels[:-1])))

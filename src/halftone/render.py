@@ -17,7 +17,7 @@ from halftone.camera import make_view, project_polygons
 from halftone.display_file import DisplayFile
 from halftone.limits import current_limits
 from halftone.scene import Scene
-from halftone.antialias import composite
+from halftone.antialias import composite, fragment_pixels
 from halftone.closed_surfaces import hidden_back_faces
 from halftone.shading import opaque_polygons, point_values, shade, translucent_polygons
 
@@ -141,10 +141,10 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
                   highlight=options.highlight, stats=shading_stats,
                   entries=entries if layers is not None else None, layers=layers)
     if len(fragments):
-        pixels = fragments["y"].astype(np.int64) * width + fragments["x"]
+        pixels = fragment_pixels(fragments, width)
         values = point_values(scene, screen, pixels, fragments["polygon"], width, mode=options.mode,
                               falloff=options.falloff, highlight=options.highlight)
-        composite(image, fragments, values)
+        composite(image, fragments, values, pixels)
     # Kernel polygon numbers back to the scene's indices, for the map and the display file.
     lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
     ids = np.take(lookup, kernel_ids.astype(np.intp))  # -1 takes the last
