@@ -271,6 +271,8 @@ def test_the_projection_refuses_what_it_cannot_read():
     bad[1, 2] = np.nan
     with pytest.raises(KernelError):
         kernel.project(bad, np.array([0, 3], dtype=np.int64), view)
+    with pytest.raises(ValueError, match="offsets: expected integers, got float64"):
+        kernel.project(tri, np.array([0, 3.0]), view)
     empty = kernel.project(np.zeros((0, 3)), np.zeros(1, dtype=np.int64), view)
     assert len(empty.offsets) == 1 and len(empty.xy) == 0
 

@@ -84,7 +84,10 @@ class KernelPolygons:
 
 
 def _as_c(array, dtype, shape_tail, name):
-    a = np.ascontiguousarray(array, dtype=dtype)
+    given = np.asarray(array)
+    if given.dtype.kind not in "iub" and np.dtype(dtype).kind in "iu":
+        raise ValueError(f"{name}: expected integers, got {given.dtype}")  # rather than truncate them
+    a = np.ascontiguousarray(given, dtype=dtype)
     if a.shape[1:] != shape_tail:
         raise ValueError(f"{name}: expected shape (n, {', '.join(map(str, shape_tail))}), got {a.shape}")
     return a
