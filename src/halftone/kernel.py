@@ -344,18 +344,17 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
         raise ValueError("offsets: expected at least one value (0 for no polygons)")
     if offsets[-1] != points.shape[0]:
         raise ValueError(f"offsets end at {offsets[-1]}, but there are {points.shape[0]} points")
-    numbers = [*view.eye, *np.ravel(view.basis), view.near, view.ax, view.bx, view.ay, view.by]
-    if not all(math.isfinite(float(c)) for c in numbers):
+    eye, basis = [float(c) for c in view.eye], [float(c) for c in np.ravel(view.basis)]
+    scalars = [float(view.near), float(view.ax), float(view.bx), float(view.ay), float(view.by)]
+    if not all(math.isfinite(c) for c in eye + basis + scalars):
         raise ValueError("the view's eye, axes and scales must be finite")
     size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0])
     if n and size == 0:
         raise ValueError("offsets must start at 0 and give every polygon 3 points or more")
     scratch = np.empty(size, dtype=np.uint8)
     v = ffi.new("ht_view *")
-    v.eye = [float(c) for c in view.eye]
-    v.basis = [float(c) for c in np.asarray(view.basis, dtype=np.float64).ravel()]
-    v.near = view.near
-    v.ax, v.bx, v.ay, v.by = view.ax, view.bx, view.ay, view.by
+    v.eye, v.basis = eye, basis
+    v.near, v.ax, v.bx, v.ay, v.by = scalars
     v.width, v.height = view.width, view.height
     v.perspective = int(bool(view.perspective))
     flags = ffi.NULL
