@@ -27,10 +27,10 @@ void ht__bbox(const double *xy, int64_t begin, int64_t end, double *bbox)
     double y_min = xy[2 * begin + 1], y_max = y_min;
     for (int64_t i = begin + 1; i < end; i++) {
         const double x = xy[2 * i], y = xy[2 * i + 1];
-        x_min = fmin(x_min, x);
-        x_max = fmax(x_max, x);
-        y_min = fmin(y_min, y);
-        y_max = fmax(y_max, y);
+        x_min = ht__fmin(x_min, x);
+        x_max = ht__fmax(x_max, x);
+        y_min = ht__fmin(y_min, y);
+        y_max = ht__fmax(y_max, y);
     }
     bbox[0] = x_min;
     bbox[1] = y_min;

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "halftone.h"
+#include "internal.h"
 
 /* A face whose plane passes the eye within this fraction of its distance is
  * kept: too near edge-on to call its side. */
@@ -252,7 +253,7 @@ static double dot3(const double *a, const double *b)
 static int scale_of(const double *v)
 {
     int e = 0;
-    (void)frexp(fmax(fmax(fabs(v[0]), fabs(v[1])), fabs(v[2])), &e);
+    (void)frexp(ht__fmax(ht__fmax(fabs(v[0]), fabs(v[1])), fabs(v[2])), &e);
     return e;
 }
 
@@ -397,7 +398,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
                 s->origin[d] = xyz[3 * offsets[f] + d];
             }
             for (int64_t i = offsets[f] + 1; i < offsets[f + 1]; i++)
-                for (int d = 0; d < 3; d++) size = fmax(size, fabs(xyz[3 * i + d] - s->origin[d]));
+                for (int d = 0; d < 3; d++) size = ht__fmax(size, fabs(xyz[3 * i + d] - s->origin[d]));
             (void)frexp(size, &s->scale);
             /* (not so far that 2^-scale leaves the range: a face of 1e-300) */
             s->scale = s->scale < -1000 ? -1000 : (s->scale > 1000 ? 1000 : s->scale);

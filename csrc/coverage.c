@@ -243,8 +243,8 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
         double ax = c->xy[2 * (e - 1)], ay = c->xy[2 * (e - 1) + 1];
         for (int64_t v = b; v < e; v++) {
             const double bx = c->xy[2 * v], by = c->xy[2 * v + 1];
-            const double xl = fmin(ax, bx), xh = fmax(ax, bx);
-            const double yl = fmin(ay, by), yh = fmax(ay, by);
+            const double xl = ht__fmin(ax, bx), xh = ht__fmax(ax, bx);
+            const double yl = ht__fmin(ay, by), yh = ht__fmax(ay, by);
             if (xh >= x0 && xl <= x1 && yh >= y0 && yl <= y1) {
                 const double ex = bx - ax, ey = by - ay;
                 /* the pixel's corners are not all on one side of the edge */
@@ -274,10 +274,10 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
                 const int at = q ? j : i;
                 if (surrounds[at]) continue;
                 const double *bb = boxes + 4 * at;
-                lo_x = fmax(lo_x, bb[0]);
-                lo_y = fmax(lo_y, bb[1]);
-                hi_x = fmin(hi_x, bb[2]);
-                hi_y = fmin(hi_y, bb[3]);
+                lo_x = ht__fmax(lo_x, bb[0]);
+                lo_y = ht__fmax(lo_y, bb[1]);
+                hi_x = ht__fmin(hi_x, bb[2]);
+                hi_y = ht__fmin(hi_y, bb[3]);
             }
             if (!(lo_x <= hi_x && lo_y <= hi_y)) continue;
             const double *pi = c->planes + 3 * (size_t)cand[i], *pj = c->planes + 3 * (size_t)cand[j];
@@ -649,7 +649,7 @@ static int depth_order(const ht__coverage *c, int32_t i, int32_t j, const double
     double d[2 * CLIP_ROOM], largest = 0;
     for (int k = 0; k < m; k++) {
         d[k] = key_at(c, j, v[2 * k], v[2 * k + 1]) - key_at(c, i, v[2 * k], v[2 * k + 1]);
-        largest = fmax(largest, fabs(d[k]));
+        largest = ht__fmax(largest, fabs(d[k]));
     }
     const double meeting = 1e-9 * largest;
     int i_ahead = 0, j_ahead = 0;
@@ -812,9 +812,9 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
         for (int v = 0; v < sp->part_m[i]; v++) {
             const double x = sp->part[i][2 * v], y = sp->part[i][2 * v + 1];
             const double key = key_at(c, cand[i], x, y);
-            sp->key_lo[i] = fmin(sp->key_lo[i], key);
-            sp->key_hi[i] = fmax(sp->key_hi[i], key);
-            key_size = fmax(key_size, fabs(plane[0] * x) + fabs(plane[1] * y) + fabs(plane[2]));
+            sp->key_lo[i] = ht__fmin(sp->key_lo[i], key);
+            sp->key_hi[i] = ht__fmax(sp->key_hi[i], key);
+            key_size = ht__fmax(key_size, fabs(plane[0] * x) + fabs(plane[1] * y) + fabs(plane[2]));
         }
     }
     /* The front layer: by nearest depth, the first ones whose parts could
@@ -836,11 +836,11 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
     double sum = 0, farthest = -INFINITY;
     while (m < n && sum < size * size - negligible) {
         sum += sp->part_area[order[m]];
-        farthest = fmax(farthest, sp->key_hi[order[m++]]);
+        farthest = ht__fmax(farthest, sp->key_hi[order[m++]]);
     }
     /* (with a margin for the rounding of keys, taken at clipped corners) */
     while (m < n && sp->key_lo[order[m]] <= farthest + 1e-12 * key_size)
-        farthest = fmax(farthest, sp->key_hi[order[m++]]);
+        farthest = ht__fmax(farthest, sp->key_hi[order[m++]]);
 
     /* Less than `negligible` is the residue of rounding, where a face's part
      * in front cancels all of it: no fragment for it (nor for the background). */

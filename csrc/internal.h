@@ -8,6 +8,20 @@
 
 #include "halftone.h"
 
+/* fmin and fmax with glibc's results to the bit (on a tie of 0 and -0 the
+ * first argument, one NaN loses, of two the second wins), but inline:
+ * without -ffinite-math-only the compiler calls libm's, a call per vertex
+ * in every bounding box. */
+static inline double ht__fmin(double x, double y)
+{
+    return ((x <= y || y != y) && x == x) ? x : y;
+}
+
+static inline double ht__fmax(double x, double y)
+{
+    return ((x >= y || y != y) && x == x) ? x : y;
+}
+
 /* Squares are tested as if grown by this margin (pixels) on every side, so
  * that rounding in the edge tests never calls a polygon that touches the
  * square surrounding or disjoint; calling one that only grazes the margin

@@ -21,6 +21,7 @@
 #include <string.h>
 
 #include "halftone.h"
+#include "internal.h"
 
 /* The constants camera.project_polygons's docstring gives the reasons for. */
 static const double DEGENERATE_AREA = 1e-12;
@@ -38,7 +39,7 @@ static double vector_length(double x, double y, double z)
     const double squares = x * x + y * y + z * z;
     if (squares >= SQUARES_LOW && squares <= SQUARES_HIGH)
         return sqrt(squares);
-    const double largest = fmax(fmax(fabs(x), fabs(y)), fabs(z));
+    const double largest = ht__fmax(ht__fmax(fabs(x), fabs(y)), fabs(z));
     int e;
     frexp(largest, &e);  /* 0 for 0 */
     const double sx = ldexp(x, -e), sy = ldexp(y, -e), sz = ldexp(z, -e);
@@ -233,8 +234,8 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
             v[0] = dx * r[0] + dy * r[1] + dz * r[2];
             v[1] = dx * u[0] + dy * u[1] + dz * u[2];
             v[2] = dx * f[0] + dy * f[1] + dz * f[2];
-            z_min = fmin(z_min, v[2]);
-            z_max = fmax(z_max, v[2]);
+            z_min = ht__fmin(z_min, v[2]);
+            z_max = ht__fmax(z_max, v[2]);
         }
         if (z_max <= near) {  /* seen only where zv > near */
             out->culled_behind++;
@@ -271,8 +272,8 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
             const double sx = (pp - view->bx) / view->ax, sy = (qq - view->by) / view->ay;
             xy[2 * j] = sx;
             xy[2 * j + 1] = sy;
-            x_min = fmin(x_min, sx), x_max = fmax(x_max, sx);
-            y_min = fmin(y_min, sy), y_max = fmax(y_max, sy);
+            x_min = ht__fmin(x_min, sx), x_max = ht__fmax(x_max, sx);
+            y_min = ht__fmin(y_min, sy), y_max = ht__fmax(y_max, sy);
         }
         if (x_max < 0 || x_min > W || y_max < 0 || y_min > H) {  /* never seen */
             out->culled_outside++;

@@ -579,8 +579,8 @@ static void band_footprint(const edge *g, double y_lo, double y_hi, footprint *f
         if (g->y_top < y_lo) xa = g->x_top + (y_lo - g->y_top) * g->dx_dy;
         if (g->y_bottom > y_hi) xb = g->x_top + (y_hi - g->y_top) * g->dx_dy;
     }
-    f->lo = fmin(xa, xb);
-    f->hi = fmax(xa, xb);
+    f->lo = ht__fmin(xa, xb);
+    f->hi = ht__fmax(xa, xb);
     f->k = g->k;
 }
 
@@ -599,7 +599,7 @@ static void rows_from_footprints(scanline *s, int64_t n_cross, int64_t n_active)
         const int64_t f_first = merged;
         fp[merged] = fp[i++];
         for (; i < n_active && fp[i].k == k; i++) {
-            if (fp[i].lo <= fp[merged].hi) fp[merged].hi = fmax(fp[merged].hi, fp[i].hi);
+            if (fp[i].lo <= fp[merged].hi) fp[merged].hi = ht__fmax(fp[merged].hi, fp[i].hi);
             else fp[++merged] = fp[i];
         }
         merged++;

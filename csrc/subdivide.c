@@ -393,8 +393,8 @@ static void line_fragments(subdivision *s, int32_t x0, int32_t y0, int32_t size,
             hi = x0 + w - 1;
         } else {
             const double xa = px + dx * (i - py) / dy, xb = px + dx * (i + 1.0 - py) / dy;
-            lo = floor(fmin(xa, xb));
-            hi = floor(fmax(xa, xb));
+            lo = floor(ht__fmin(xa, xb));
+            hi = floor(ht__fmax(xa, xb));
             if (lo < x0) lo = x0;
             if (hi > x0 + w - 1) hi = x0 + w - 1;
             if (!(lo <= hi)) continue;  /* the line misses the row (or is NaN): no int conversion */
