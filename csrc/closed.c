@@ -33,8 +33,7 @@ typedef struct surface {
 
 typedef struct edge_record {
     int32_t high;       /* the higher point */
-    int32_t face;
-    int32_t forward;    /* runs low -> high */
+    uint32_t face_way;  /* its face times two, plus one if it runs low -> high */
 } edge_record;
 
 static size_t pow2_at_least(size_t n)
@@ -58,8 +57,7 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
     const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
     return n * sizeof(surface)                          /* per surface (at most n)    */
          + nv * sizeof(int32_t)                         /* welded point of each vertex */
-         + table_slots(nv) * sizeof(int32_t)            /* vertex hash table           */
-         + (nv + 1) * sizeof(int32_t)                   /* edges' starts by low end    */
+         + table_slots(nv) * sizeof(int32_t)            /* vertex table, then edges' starts */
          + nv * sizeof(edge_record)                     /* edges by their lower point  */
          + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
 }
@@ -96,9 +94,17 @@ static uint64_t bits_of(double v)
     return u;
 }
 
+static uint64_t rotl(uint64_t x, int k)
+{
+    return (x << k) | (x >> (64 - k));
+}
+
+/* A point's slot.  The coordinates' bits are turned apart before they are
+ * combined, so that points on a grid (whose bits differ only in their
+ * high ones) do not cancel, and then mixed once. */
 static size_t slot_of(const double *p, size_t slots)
 {
-    return (size_t)mix(mix(mix(bits_of(p[0])) ^ bits_of(p[1])) ^ bits_of(p[2])) & (slots - 1);
+    return (size_t)mix(bits_of(p[0]) ^ rotl(bits_of(p[1]), 21) ^ rotl(bits_of(p[2]), 42)) & (slots - 1);
 }
 
 /* Vertices ahead of the one being joined whose slots are fetched into the
@@ -209,8 +215,7 @@ static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point,
             if (u == v) continue;
             edge_record *r = &g->edges[g->start[u < v ? u : v]++];
             r->high = u < v ? v : u;
-            r->face = (int32_t)f;
-            r->forward = u < v;
+            r->face_way = (uint32_t)f << 1 | (u < v);
         }
     }
     for (int32_t p = n_points; p > 0; p--) g->start[p] = g->start[p - 1];
@@ -232,11 +237,11 @@ static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point,
         }
         for (int32_t a = 0; a < count;) {
             int32_t b = a, forward = 0;
-            while (b < count && list[b].high == list[a].high) forward += list[b++].forward;
+            while (b < count && list[b].high == list[a].high) forward += list[b++].face_way & 1;
             if (b - a == 2 && forward == 1) {
-                unite(parent, list[a].face, list[a + 1].face);
+                unite(parent, (int32_t)(list[a].face_way >> 1), (int32_t)(list[a + 1].face_way >> 1));
             } else {
-                for (int32_t c = a; c < b; c++) bad[list[c].face] = 1;
+                for (int32_t c = a; c < b; c++) bad[list[c].face_way >> 1] = 1;
             }
             a = b;
         }
@@ -277,22 +282,29 @@ static double length3(const double *a)
     return ldexp(sqrt(dot3(sa, sa)), e);
 }
 
-/* Does a face of normal n point along `ray` (turned by `sign`, its surface's
- * orientation), by more than FACING_MARGIN of their lengths?  A face's
- * normal has the units of an area, so n . ray those of a volume: at
- * coordinates of 1e77 the squares overflow, below 1e-100 the product
- * underflows into noise.  Out of the safe range both vectors are first
- * scaled by powers of two, which changes no bit of the answer, so a scene
- * scaled by a power of two hides the same faces. */
-static int faces_along(const double *n, const double *ray, double sign)
+/* Which way a face of normal n looks along `ray`: bit 0 set if n points
+ * along it, bit 1 if against it, by more than FACING_MARGIN of their
+ * lengths (neither: too near edge-on to tell).  A face's normal has the
+ * units of an area, so n . ray those of a volume: at coordinates of 1e77
+ * the squares overflow, below 1e-100 the product underflows into noise.
+ * Out of the safe range both vectors are first scaled by powers of two,
+ * which changes no bit of the answer, so a scene scaled by a power of two
+ * hides the same faces. */
+static int facing(const double *n, const double *ray)
 {
     const double nn = dot3(n, n), rr = dot3(ray, ray);
-    if (square_in_range(nn) && square_in_range(rr))
-        return dot3(n, ray) * sign > FACING_MARGIN * sqrt(nn * rr);
-    const int en = scale_of(n), er = scale_of(ray);
-    const double sn[3] = {ldexp(n[0], -en), ldexp(n[1], -en), ldexp(n[2], -en)};
-    const double sr[3] = {ldexp(ray[0], -er), ldexp(ray[1], -er), ldexp(ray[2], -er)};
-    return dot3(sn, sr) * sign > FACING_MARGIN * sqrt(dot3(sn, sn) * dot3(sr, sr));
+    double along, margin;
+    if (square_in_range(nn) && square_in_range(rr)) {
+        along = dot3(n, ray);
+        margin = FACING_MARGIN * sqrt(nn * rr);
+    } else {
+        const int en = scale_of(n), er = scale_of(ray);
+        const double sn[3] = {ldexp(n[0], -en), ldexp(n[1], -en), ldexp(n[2], -en)};
+        const double sr[3] = {ldexp(ray[0], -er), ldexp(ray[1], -er), ldexp(ray[2], -er)};
+        along = dot3(sn, sr);
+        margin = FACING_MARGIN * sqrt(dot3(sn, sn) * dot3(sr, sr));
+    }
+    return (along > margin) | (-along > margin) << 1;
 }
 
 static void cross3(const double *a, const double *b, double *out)
@@ -357,15 +369,14 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     int32_t *table = (int32_t *)at;
     at += slots * sizeof(int32_t);
     edge_lists edges;
-    edges.start = (int32_t *)at;
-    at += ((size_t)nv + 1) * sizeof(int32_t);
+    edges.start = table;  /* once the points are welded: slots > nv >= the points */
     edges.edges = (edge_record *)at;
     at += (size_t)nv * sizeof(edge_record);
     int32_t *parent = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
     int32_t *surface_of = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
-    uint8_t *bad = (uint8_t *)at;
+    uint8_t *bad = (uint8_t *)at;  /* then, once read, each face's facing (below) */
 
     const double *xyz = in->xyz;
     const int64_t *offsets = in->offsets;
@@ -431,6 +442,13 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         }
         fan(xyz, offsets[f], offsets[f + 1], s->origin, s->inverse, normal, &s->volume);
         s->area += length3(normal);
+        /* Which way the face looks, for either orientation of its surface,
+         * while its vertices are at hand (bad[f] is read: it keeps that) */
+        const double *p0 = xyz + 3 * offsets[f];
+        fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
+        double ray[3];
+        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
+        bad[f] = (uint8_t)facing(normal, ray);
     }
     /* Too thin to trust: its mean thickness (volume over area) under
      * in->thickness of its size.  Faces back to back are a tie, not one in
@@ -458,14 +476,8 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     for (int64_t f = 0; f < n; f++) {
         const surface *s = &surfaces[surface_of[f]];
         if (!s->ok) continue;
-        const double *p0 = xyz + 3 * offsets[f];
-        fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
-        double ray[3];
-        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
-        if (faces_along(normal, ray, s->volume > 0 ? 1 : -1)) {
-            hidden[f] = 1;
-            count++;
-        }
+        hidden[f] = (bad[f] >> (s->volume > 0 ? 0 : 1)) & 1;
+        count += hidden[f];
     }
     *n_hidden = count;
     return HT_OK;
