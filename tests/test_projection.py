@@ -291,6 +291,27 @@ def test_random_scenes_of_every_kind_give_the_numpy_readings_bits(seed):
         done += 1
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_the_screen_polygons_keep_the_scenes_order(seed):
+    # render() takes kernel numbers for scene indices when no polygon was
+    # left out: sound only if the kept ones stay in the scene's order.
+    rng = np.random.default_rng(100 + seed)
+    done = 0
+    while done < 40:
+        drawn = random_projection_scene(rng)
+        if drawn is None:
+            continue
+        vertices, offsets, view = drawn[:3]
+        hidden = rng.random(len(offsets) - 1) < 0.2 if done % 2 else None
+        with np.errstate(all="ignore"):
+            source = project_polygons(vertices, offsets, view, hidden).source_index
+        assert np.all(np.diff(source) > 0)
+        assert len(source) == 0 or (source[0] >= 0 and source[-1] < len(offsets) - 1)
+        if hidden is not None:
+            assert not hidden[source].any()
+        done += 1
+
+
 def _upright_orthographic(size: int = 64) -> Camera:
     # One view unit one pixel, exactly: sx = x + 32, sy = 32 - y.
     return Camera(eye=np.array([0.0, 0.0, 10.0]), target=np.zeros(3), up=np.array([0.0, 1.0, 0.0]),

@@ -40,25 +40,26 @@ from typing import Optional
 import numpy as np
 
 from halftone import kernel
-from halftone.limits import current_limits
+from halftone.limits import Limits, current_limits
 
 
 def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
-                      opaque: Optional[np.ndarray] = None) -> np.ndarray:
+                      opaque: Optional[np.ndarray] = None, limits: Optional[Limits] = None) -> np.ndarray:
     """Bool (n,): the scene polygons that are back faces of closed surfaces the eye is outside.
 
     vertices (m, 3) and offsets (n+1,) are the scene's world polygons and
     ``view`` a camera.View; ``opaque`` (bool (n,)) marks the polygons that
     hide what is behind them (all, when None).  The work is in C
-    (csrc/closed.c), linear in the polygons.
+    (csrc/closed.c), linear in the polygons.  ``limits``: those in force
+    (read from the environment when None).
     """
     return kernel.hidden_back_faces(vertices, offsets, view.eye, view.basis[2], view.perspective,
-                                    view.near, opaque, thickness=flat_thickness())
+                                    view.near, opaque, thickness=flat_thickness(limits))
 
 
-def flat_thickness() -> float:
+def flat_thickness(limits: Optional[Limits] = None) -> float:
     """The mean thickness, over a surface's size, under which it is flat."""
-    return FLAT_THICKNESS_PER_PLANARITY * current_limits().planarity
+    return FLAT_THICKNESS_PER_PLANARITY * (limits or current_limits()).planarity
 
 
 #: A surface is flat below this many times the allowed non-planarity.

@@ -15,7 +15,7 @@ import numpy as np
 from halftone import kernel
 from halftone.camera import make_view, project_polygons
 from halftone.display_file import DisplayFile
-from halftone.limits import current_limits
+from halftone.limits import Limits, current_limits
 from halftone.scene import Scene
 from halftone.antialias import composite, fragment_pixels
 from halftone.closed_surfaces import hidden_back_faces
@@ -93,10 +93,11 @@ def automatic_threads(n_polygons: int, pixels: int, aa=0) -> int:
     return min(64, available_cores())
 
 
-def image_size(scene: Scene, options: RenderOptions) -> tuple[int, int]:
+def image_size(scene: Scene, options: RenderOptions, limits: Optional[Limits] = None) -> tuple[int, int]:
     width = options.width if options.width is not None else scene.width
     height = options.height if options.height is not None else scene.height
-    limits = current_limits()  # HALFTONE_MAX_SIDE, HALFTONE_MAX_PIXELS override the defaults
+    if limits is None:
+        limits = current_limits()  # HALFTONE_MAX_SIDE, HALFTONE_MAX_PIXELS override the defaults
     for name, value in (("width", width), ("height", height)):
         if not 1 <= value <= limits.max_side:
             raise ValueError(f"{name} must be from 1 to {limits.max_side}, got {value}")
@@ -107,14 +108,16 @@ def image_size(scene: Scene, options: RenderOptions) -> tuple[int, int]:
 
 def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResult:
     options = options or RenderOptions()
-    width, height = image_size(scene, options)
+    limits = current_limits()  # (the environment read once: a few microseconds a time)
+    width, height = image_size(scene, options, limits)
     times = {}
 
     t = time.perf_counter()
     view = make_view(scene.camera, width, height)
     hidden = None
     if options.cull:
-        hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque_polygons(scene, options.mode))
+        hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque_polygons(scene, options.mode),
+                                   limits=limits)
     screen = project_polygons(scene.vertices, scene.offsets, view, hidden)
     times["geometry"] = time.perf_counter() - t
 
@@ -145,16 +148,21 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         values = point_values(scene, screen, pixels, fragments["polygon"], width, mode=options.mode,
                               falloff=options.falloff, highlight=options.highlight)
         composite(image, fragments, values, pixels)
-    # Kernel polygon numbers back to the scene's indices, for the map and the display file.
-    lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
-    ids = np.take(lookup, kernel_ids.astype(np.intp))  # -1 takes the last
-    scene_entries = entries.copy()
-    scene_entries[:, 4] = lookup[entries[:, 4]]
-    scene_segments = segments.copy()
-    scene_segments["left"] = lookup[segments["left"]]
-    scene_segments["right"] = lookup[segments["right"]]
-    scene_fragments = fragments.copy()
-    scene_fragments["polygon"] = lookup[fragments["polygon"]]
+    # Kernel polygon numbers back to the scene's indices, for the map and the
+    # display file: the same numbers when every polygon went to the kernel
+    # (the projection keeps them in order), so nothing to look up then.
+    if len(screen.source_index) == scene.n_polygons:
+        ids, scene_entries, scene_segments, scene_fragments = kernel_ids, entries, segments, fragments
+    else:
+        lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
+        ids = np.take(lookup, kernel_ids.astype(np.intp))  # -1 takes the last
+        scene_entries = entries.copy()
+        scene_entries[:, 4] = lookup[entries[:, 4]]
+        scene_segments = segments.copy()
+        scene_segments["left"] = lookup[segments["left"]]
+        scene_segments["right"] = lookup[segments["right"]]
+        scene_fragments = fragments.copy()
+        scene_fragments["polygon"] = lookup[fragments["polygon"]]
     times["shade"] = time.perf_counter() - t
 
     stats = {
