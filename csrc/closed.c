@@ -62,21 +62,6 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
          + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
 }
 
-/* Whether every value is finite: its exponent bits not all ones.  Tested
- * on the bits without a branch, so that the compiler vectorizes the loop
- * over a mesh's million coordinates. */
-static int all_finite(const double *values, int64_t n)
-{
-    const uint64_t exponent = 0x7FF0000000000000ull;
-    uint64_t nonfinite = 0;
-    for (int64_t i = 0; i < n; i++) {
-        uint64_t u;
-        memcpy(&u, &values[i], sizeof u);
-        nonfinite |= (uint64_t)((u & exponent) == exponent);
-    }
-    return nonfinite == 0;
-}
-
 static uint64_t mix(uint64_t x)  /* splitmix64's finaliser */
 {
     x ^= x >> 30;
@@ -133,7 +118,7 @@ static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots,
     uint64_t nonfinite = 0;
     for (int64_t i = 0; i < nv; i++) {
         const double *p = xyz + 3 * i;
-        nonfinite |= !all_finite(p, 3);
+        nonfinite |= !ht__all_finite(p, 3);
         size_t s = ahead[i % PREFETCH_AHEAD];
         if (i + PREFETCH_AHEAD < nv) {
             const size_t later = slot_of(p + 3 * PREFETCH_AHEAD, slots);
@@ -354,7 +339,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         if (in->offsets[f + 1] < in->offsets[f] || in->offsets[f + 1] - in->offsets[f] < 3)
             return HT_ERR_OFFSETS;
     if (n < 4) {  /* a closed surface has four faces at least */
-        if (!all_finite(in->xyz, 3 * nv)) return HT_ERR_NONFINITE;
+        if (!ht__all_finite(in->xyz, 3 * nv)) return HT_ERR_NONFINITE;
         memset(hidden, 0, (size_t)n);
         *n_hidden = 0;
         return HT_OK;

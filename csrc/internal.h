@@ -5,6 +5,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "halftone.h"
 
@@ -20,6 +21,22 @@ static inline double ht__fmin(double x, double y)
 static inline double ht__fmax(double x, double y)
 {
     return ((x >= y || y != y) && x == x) ? x : y;
+}
+
+/* Whether every value is finite: its exponent bits not all ones.  Tested
+ * on the bits without a branch, so that the compiler vectorizes the loop
+ * over a mesh's million coordinates (a test and an exit for each took 6%
+ * of the projection). */
+static inline int ht__all_finite(const double *values, int64_t n)
+{
+    const uint64_t exponent = 0x7FF0000000000000ull;
+    uint64_t nonfinite = 0;
+    for (int64_t i = 0; i < n; i++) {
+        uint64_t u;
+        memcpy(&u, &values[i], sizeof u);
+        nonfinite |= (uint64_t)((u & exponent) == exponent);
+    }
+    return nonfinite == 0;
 }
 
 /* Squares are tested as if grown by this margin (pixels) on every side, so

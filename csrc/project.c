@@ -207,8 +207,7 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
     if (!out->offsets || (n_polygons > 0 && !(out->planes && out->normals && out->h && out->source))
         || out->xy_capacity < 0 || (out->xy_capacity > 0 && !out->xy))
         return HT_ERR_ARGUMENT;
-    for (int64_t i = 0; i < 3 * n_vertices; i++)
-        if (!isfinite(points[i])) return HT_ERR_NONFINITE;
+    if (!ht__all_finite(points, 3 * n_vertices)) return HT_ERR_NONFINITE;
 
     double *in_view = scratch;                 /* [longest][3]           */
     double *cut = in_view + 3 * longest;       /* [3 longest / 2 + 2][3] */
