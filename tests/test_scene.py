@@ -137,3 +137,26 @@ def test_a_numpy_number_is_named_as_such():
     with pytest.raises(SceneError) as e:
         parse_scene(data)
     assert "polygons[0].vertices[1]" in str(e.value) and "float64, not a JSON number" in str(e.value)
+
+
+
+@pytest.mark.parametrize("loads", [True, False])
+@pytest.mark.parametrize("collecting", [True, False])
+def test_load_scene_leaves_the_cycle_collector_as_it_found_it(tmp_path, loads, collecting):
+    # load_scene pauses the collector while it decodes, whether the file
+    # loads or fails (scene._cycle_collection_paused).
+    import gc
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps({"camera": {"eye": [0, 0, 5], "target": [0, 0, 0]}, "polygons": [TRI]})
+                    if loads else "{not json")
+    was_on = gc.isenabled()
+    (gc.enable if collecting else gc.disable)()
+    try:
+        if loads:
+            assert load_scene(str(path)).n_polygons == 1
+        else:
+            with pytest.raises(SceneError):
+                load_scene(str(path))
+        assert gc.isenabled() == collecting
+    finally:
+        (gc.enable if was_on else gc.disable)()

@@ -7,9 +7,11 @@ when that fails does a slow path walk them to find and name the bad one.
 """
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from itertools import chain
 from typing import Any, Optional
@@ -157,13 +159,33 @@ def load_scene(path: str, text: Optional[str] = None, base_dir: Optional[str] = 
     # The fast path for the common file; anything it does not take, or any
     # complaint about what it took, goes the general way, which names it.
     raw = _read_raw(path) if text is None else text.encode("utf-8")
-    fast = decode_scene(raw)
-    if fast is not None:
-        try:
-            return parse_scene(fast, source=path, base_dir=base_dir)
-        except SceneError:
-            pass
-    return parse_scene(load_json(path, text, raw=raw), source=path, base_dir=base_dir)
+    with _cycle_collection_paused():
+        fast = decode_scene(raw)
+        if fast is not None:
+            try:
+                return parse_scene(fast, source=path, base_dir=base_dir)
+            except SceneError:
+                pass
+        return parse_scene(load_json(path, text, raw=raw), source=path, base_dir=base_dir)
+
+
+@contextmanager
+def _cycle_collection_paused():
+    """Python's cycle collector off for the block, and back on after if it was.
+
+    Decoding a mesh makes a list for every vertex and polygon, none of them
+    in a cycle, and every few hundred of them the collector would walk the
+    young ones again, and at times all of them: a third of mesh_100k's load
+    (0.29 s, 0.18 without).  (The switch is the process's: with two threads
+    loading at once, it is back on when the first that found it on ends.)
+    """
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
 
 
 def _read_raw(path: str) -> bytes:
