@@ -55,8 +55,11 @@ def decode_scene(raw: bytes) -> Optional[dict]:
         return None
     n = len(polygons)
     counts = np.fromiter(map(len, (p.vertices for p in polygons)), dtype=np.int64, count=n)
-    flat = list(chain.from_iterable(p.vertices for p in polygons))
-    vertices = np.array(flat, dtype=np.float64).reshape(-1, 3)
+    # Every coordinate through one iterator of floats, into an array of known
+    # size: half the time of np.array over a list of 3-tuples, which first
+    # works out the nesting (mesh_100k: 27 ms against 57).
+    coordinates = chain.from_iterable(chain.from_iterable(p.vertices for p in polygons))
+    vertices = np.fromiter(coordinates, dtype=np.float64, count=3 * int(counts.sum())).reshape(-1, 3)
     colors = np.ones((n, 3))
     for i, p in enumerate(polygons):
         c = p.color
