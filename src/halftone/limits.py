@@ -61,23 +61,27 @@ ENVIRONMENT = {
 }
 
 
+#: (field, variable, whole number?) for each limit, worked out once: a render
+#: reads the limits, and dataclasses.fields() is dear next to the reads.
+_VARIABLES = tuple((f.name, ENVIRONMENT[f.name], f.type in ("int", int)) for f in fields(Limits))
+
+
 def current_limits(environ: Optional[Mapping[str, str]] = None) -> Limits:
     """The defaults, overridden by any of the HALFTONE_MAX_* variables set."""
     environ = os.environ if environ is None else environ
     values = {}
-    for f in fields(Limits):
-        name = ENVIRONMENT[f.name]
+    for field_name, name, whole in _VARIABLES:
         text = environ.get(name)
         if text is None or text.strip() == "":
             continue
-        if f.type in ("int", int):
+        if whole:
             try:
                 value = int(text.strip().replace("_", ""))
             except ValueError:
                 raise LimitError(f"{name}: expected a whole number, got {text!r}") from None
             if value < 1:
                 raise LimitError(f"{name}: must be at least 1, got {value}")
-            if f.name == "max_side" and value > KERNEL_MAX_SIDE:
+            if field_name == "max_side" and value > KERNEL_MAX_SIDE:
                 raise LimitError(f"{name}: at most {KERNEL_MAX_SIDE} (the kernel's limit), got {value}")
         else:
             try:
@@ -86,7 +90,7 @@ def current_limits(environ: Optional[Mapping[str, str]] = None) -> Limits:
                 raise LimitError(f"{name}: expected a number, got {text!r}") from None
             if not (math.isfinite(value) and value > 0):
                 raise LimitError(f"{name}: must be a finite number above 0, got {text!r}")
-        values[f.name] = value
+        values[field_name] = value
     return Limits(**values)
 
 
