@@ -29,6 +29,7 @@
 #include <time.h>
 
 #include "halftone.h"
+#include "internal.h"
 
 #define MAX_POLYGONS 24
 #define MAX_VERTICES 24
@@ -397,6 +398,40 @@ static void project_polygons(reader *r, const double *xy, const int64_t *offsets
     free(points);
 }
 
+/* ht__fmin and ht__fmax (internal.h) against libm's, called through
+ * pointers so that the compiler cannot put its own in: the same bits for
+ * any two values but a signalling NaN, on x and y, each with 0, -0, its
+ * negation and itself, and two NaNs of either sign. */
+static double (*volatile libm_fmin)(double, double) = fmin;
+static double (*volatile libm_fmax)(double, double) = fmax;
+
+static uint64_t bits(double v)
+{
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+static int signalling(double v)
+{
+    const uint64_t u = bits(v);
+    return (u & 0x7FF0000000000000ull) == 0x7FF0000000000000ull && (u & 0x000FFFFFFFFFFFFFull)
+        && !(u & 0x0008000000000000ull);
+}
+
+static void check_min_max(double x, double y)
+{
+    const double quiet = NAN;
+    const double pairs[][2] = {{x, y}, {y, x}, {x, 0.0}, {0.0, x}, {x, -0.0}, {-0.0, x}, {x, -x},
+                               {x, x}, {0.0, -0.0}, {-0.0, 0.0}, {quiet, -quiet}, {-quiet, x}};
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; i++) {
+        const double a = pairs[i][0], b = pairs[i][1];
+        if (signalling(a) || signalling(b)) continue;
+        if (bits(ht__fmin(a, b)) != bits(libm_fmin(a, b))) fail("ht__fmin differs from fmin");
+        if (bits(ht__fmax(a, b)) != bits(libm_fmax(a, b))) fail("ht__fmax differs from fmax");
+    }
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     reader r = {data, size, 0};
@@ -463,6 +498,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (style % 8 == 2 && i % 3 == 2) planes[i] = 1.0;  /* all coplanar: ties everywhere */
     }
     ht_polygons polygons = {n, nv, xy, offsets, planes};
+    for (int64_t i = 0; i + 1 < 2 * nv && i < 64; i++) check_min_max(xy[i], xy[i + 1]);
 
     /* Queries on single polygons, any number */
     for (int q = 0; q < 3; q++) {

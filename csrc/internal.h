@@ -9,18 +9,21 @@
 
 #include "halftone.h"
 
-/* fmin and fmax with glibc's results to the bit (on a tie of 0 and -0 the
- * first argument, one NaN loses, of two the second wins), but inline:
- * without -ffinite-math-only the compiler calls libm's, a call per vertex
- * in every bounding box. */
+/* fmin and fmax as glibc's (x86-64) are, but inline: without
+ * -ffinite-math-only the compiler calls libm's, a call per vertex in every
+ * bounding box.  The same result to the bit for any two numbers (on a tie
+ * of 0 and -0, the second), or one NaN and a number (the number), or two
+ * NaNs (the first); only a signalling NaN is not quietened, and the kernel
+ * is given none (its inputs are checked finite).  The fuzzer compares the
+ * two on every input it draws. */
 static inline double ht__fmin(double x, double y)
 {
-    return ((x <= y || y != y) && x == x) ? x : y;
+    return (x < y || y != y) ? x : y;
 }
 
 static inline double ht__fmax(double x, double y)
 {
-    return ((x >= y || y != y) && x == x) ? x : y;
+    return (x > y || y != y) ? x : y;
 }
 
 /* Whether every value is finite: its exponent bits not all ones.  Tested
