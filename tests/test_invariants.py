@@ -172,6 +172,49 @@ def test_permuting_polygons_permutes_ids_and_nothing_else(seed, data):
         assert encode_png(to_uint8(ra.image)) == encode_png(to_uint8(rb.image)), method
 
 
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("where", ["first", "last"])
+def test_a_polygon_left_out_shifts_the_ids_and_records_and_nothing_else(seed, where):
+    # Where every polygon reaches the kernel, render() takes its polygon
+    # numbers for the scene's indices; otherwise it looks them up.  One
+    # polygon behind the eye, added first or last, takes the second way:
+    # the two must agree.
+    scene = random_scene(seed, n_polygons=40, width=48, height=40, placement="outside")
+    # (only the polygons the projection keeps: then the first way is taken)
+    parsed = parse_scene(scene)
+    kept = project_polygons(parsed.vertices, parsed.offsets, make_view(parsed.camera, 48, 40)).source_index
+    scene = {**scene, "polygons": [scene["polygons"][k] for k in kept]}
+    cam = scene["camera"]
+    eye, target = np.asarray(cam["eye"], float), np.asarray(cam["target"], float)
+    behind = eye + (eye - target)
+    extra = {"vertices": (behind + np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]])).tolist()}
+    polygons = scene["polygons"]
+    more = {**scene, "polygons": [extra] + polygons if where == "first" else polygons + [extra]}
+    a, b = parse_scene(scene), parse_scene(more)
+    shift = 1 if where == "first" else 0
+    for method in METHODS:
+        for aa in (0, 1):
+            options = RenderOptions(method=method, aa=aa, cull=False)
+            view = make_view(a.camera, 48, 40)
+            assert len(project_polygons(a.vertices, a.offsets, view).source_index) == a.n_polygons
+            ra, rb = render(a, options), render(b, options)
+            assert rb.stats["polygons_culled"]["behind_eye"] == 1
+            assert np.array_equal(np.where(ra.ids >= 0, ra.ids + shift, -1), rb.ids), method
+            da, db = ra.display_file, rb.display_file
+            assert np.array_equal(np.where(da.entries[:, 4] >= 0, da.entries[:, 4] + shift, -1), db.entries[:, 4])
+            for name in ("left", "right"):
+                got = da.segments[name]
+                assert np.array_equal(np.where(got >= 0, got + shift, -1), db.segments[name])
+            got = da.fragments["polygon"]
+            assert np.array_equal(np.where(got >= 0, got + shift, -1), db.fragments["polygon"])
+            assert np.array_equal(da.fragments["weight"], db.fragments["weight"])
+            assert np.array_equal(ra.image, rb.image), (method, aa)
+            # the records are the result's own, not views of the kernel's
+            # buffers with room for a record per pixel
+            for records in (da.entries, da.segments, da.fragments):
+                assert records.base is None
+
+
 # --- Splitting ------------------------------------------------------------------------
 
 def _is_convex(v):

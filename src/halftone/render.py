@@ -150,9 +150,12 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         composite(image, fragments, values, pixels)
     # Kernel polygon numbers back to the scene's indices, for the map and the
     # display file: the same numbers when every polygon went to the kernel
-    # (the projection keeps them in order), so nothing to look up then.
+    # (the projection keeps them in order), so nothing to look up then.  The
+    # records are copied either way: the kernel's are views of buffers with
+    # room for a record per pixel, which a result kept would keep whole.
     if len(screen.source_index) == scene.n_polygons:
-        ids, scene_entries, scene_segments, scene_fragments = kernel_ids, entries, segments, fragments
+        ids = kernel_ids
+        scene_entries, scene_segments, scene_fragments = entries.copy(), segments.copy(), fragments.copy()
     else:
         lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
         ids = np.take(lookup, kernel_ids.astype(np.intp))  # -1 takes the last
