@@ -160,3 +160,22 @@ def test_load_scene_leaves_the_cycle_collector_as_it_found_it(tmp_path, loads, c
         assert gc.isenabled() == collecting
     finally:
         (gc.enable if was_on else gc.disable)()
+
+
+def test_overlapping_loads_share_one_pause_of_the_cycle_collector():
+    # Two loads at once (threads): the first to end must not switch the
+    # collector back on under the other; the last to end does.
+    import gc
+    from halftone.scene import _cycle_collection_paused
+    was_on = gc.isenabled()
+    gc.enable()
+    try:
+        first, second = _cycle_collection_paused(), _cycle_collection_paused()
+        first.__enter__()
+        second.__enter__()
+        first.__exit__(None, None, None)
+        assert not gc.isenabled()
+        second.__exit__(None, None, None)
+        assert gc.isenabled()
+    finally:
+        (gc.enable if was_on else gc.disable)()

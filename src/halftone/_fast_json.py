@@ -59,7 +59,10 @@ def decode_scene(raw: bytes) -> Optional[dict]:
     # size: half the time of np.array over a list of 3-tuples, which first
     # works out the nesting (mesh_100k: 27 ms against 57).
     coordinates = chain.from_iterable(chain.from_iterable(p.vertices for p in polygons))
-    vertices = np.fromiter(coordinates, dtype=np.float64, count=3 * int(counts.sum())).reshape(-1, 3)
+    try:
+        vertices = np.fromiter(coordinates, dtype=np.float64, count=3 * int(counts.sum())).reshape(-1, 3)
+    except (ValueError, TypeError):  # not what the schema promised: the general path says why
+        return None
     colors = np.ones((n, 3))
     for i, p in enumerate(polygons):
         c = p.color

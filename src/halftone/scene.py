@@ -11,6 +11,7 @@ import gc
 import json
 import math
 import os
+import threading
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from itertools import chain
@@ -176,16 +177,27 @@ def _cycle_collection_paused():
     Decoding a mesh makes a list for every vertex and polygon, none of them
     in a cycle, and every few hundred of them the collector would walk the
     young ones again, and at times all of them: a third of mesh_100k's load
-    (0.29 s, 0.18 without).  (The switch is the process's: with two threads
-    loading at once, it is back on when the first that found it on ends.)
+    (0.29 s, 0.18 without).  The switch is the process's: loads on several
+    threads at once share one pause, which ends with the last of them.
     """
-    was_on = gc.isenabled()
-    gc.disable()
+    global _pauses, _collecting_before
+    with _pause_lock:
+        if _pauses == 0:
+            _collecting_before = gc.isenabled()
+            gc.disable()
+        _pauses += 1
     try:
         yield
     finally:
-        if was_on:
-            gc.enable()
+        with _pause_lock:
+            _pauses -= 1
+            if _pauses == 0 and _collecting_before:
+                gc.enable()
+
+
+_pause_lock = threading.Lock()
+_pauses = 0                 # loads under way
+_collecting_before = True   # the collector's state when the first of them began
 
 
 def _read_raw(path: str) -> bytes:
