@@ -428,7 +428,8 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         fan(xyz, offsets[f], offsets[f + 1], s->origin, s->inverse, normal, &s->volume);
         s->area += length3(normal);
         /* Which way the face looks, for either orientation of its surface,
-         * while its vertices are at hand (bad[f] is read: it keeps that) */
+         * while its vertices are at hand; bad[f] has been read, and its
+         * byte keeps this for the last pass instead */
         const double *p0 = xyz + 3 * offsets[f];
         fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
         double ray[3];
