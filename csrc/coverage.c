@@ -692,11 +692,21 @@ typedef struct square_parts {
     int part_m[SIMPLE_MAX_CANDIDATES];
     double part_area[SIMPLE_MAX_CANDIDATES];
     double key_lo[SIMPLE_MAX_CANDIDATES], key_hi[SIMPLE_MAX_CANDIDATES];  /* depth keys over it */
-    /* in_front[i][j]: 1 where i and j overlap and i is in front; common[i][j]
-     * the area of their overlap (set for the pairs of one subset) */
-    uint8_t in_front[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
+    /* Of the pairs of one subset, as bit sets (candidate j is bit j):
+     * overlaps[i], the candidates i overlaps; fronts[i], those of them in
+     * front of i; common[i][j], the area of i's overlap with j.  A pixel's
+     * candidates overlap few others, so only those few pairs are written. */
+    uint64_t overlaps[SIMPLE_MAX_CANDIDATES], fronts[SIMPLE_MAX_CANDIDATES];
     double common[SIMPLE_MAX_CANDIDATES][SIMPLE_MAX_CANDIDATES];
 } square_parts;
+
+/* (a candidate's bit in a uint64_t) */
+typedef char simple_candidates_fit_in_a_bit_set[SIMPLE_MAX_CANDIDATES <= 64 ? 1 : -1];
+
+static inline uint64_t bit(int i)
+{
+    return (uint64_t)1 << i;
+}
 
 /* The area each of the candidates use[0 .. m) is seen in, into seen[], if
  * they alone were in the square; 0 where two of them cut through each other
@@ -705,11 +715,11 @@ static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, i
 {
     const int32_t *cand = sp->cand;
     const uint8_t *surrounds = sp->surrounds;
+    for (int u = 0; u < m; u++) sp->overlaps[use[u]] = sp->fronts[use[u]] = 0;
     for (int u = 0; u < m; u++) {
         const int i = use[u];
         for (int w = u + 1; w < m; w++) {
             const int j = use[w];
-            sp->in_front[i][j] = sp->in_front[j][i] = 0;
             if (!(sp->part_area[i] > 0 && sp->part_area[j] > 0)) continue;
             double overlap[2 * CLIP_ROOM];
             const double *region;  /* the common part, whose corners order them */
@@ -735,25 +745,29 @@ static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, i
             }
             sp->common[j][i] = sp->common[i][j];
             const int order = depth_order(c, cand[i], cand[j], region, region_m);
-            if (order > 0) sp->in_front[i][j] = 1;
-            else if (order < 0) sp->in_front[j][i] = 1;
-            else return 0;  /* they cut through each other here: slabs */
+            if (order == 0) return 0;  /* they cut through each other here: slabs */
+            sp->overlaps[i] |= bit(j);
+            sp->overlaps[j] |= bit(i);
+            if (order > 0) sp->fronts[j] |= bit(i);
+            else sp->fronts[i] |= bit(j);
         }
     }
     for (int u = 0; u < m; u++) {
         const int i = use[u];
         double area = sp->part_area[i];
         int fronts[SIMPLE_MAX_CANDIDATES], n_fronts = 0, fronts_overlap = 0, hidden = 0;
-        /* (all of them: where they overlap, the sum takes off too much) */
-        for (int w = 0; w < m && sp->part_area[i] > 0; w++) {
+        uint64_t listed = 0;
+        /* Those in front of it, in the subset's order.  (All of them: where
+         * they overlap each other, the sum takes off too much.) */
+        for (int w = 0; w < m && sp->fronts[i] && sp->part_area[i] > 0; w++) {
             const int j = use[w];
-            if (j == i || !sp->in_front[j][i]) continue;
+            if (!(sp->fronts[i] & bit(j))) continue;
             if (surrounds[j]) {
                 hidden = 1;  /* all of it is behind a surrounder */
                 break;
             }
-            for (int f = 0; f < n_fronts; f++)
-                fronts_overlap |= sp->in_front[fronts[f]][j] | sp->in_front[j][fronts[f]];
+            fronts_overlap |= (sp->overlaps[j] & listed) != 0;
+            listed |= bit(j);
             fronts[n_fronts++] = j;
             area -= sp->common[i][j];
         }
