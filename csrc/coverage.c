@@ -687,7 +687,7 @@ typedef struct square_parts {
     const int32_t *cand;
     const uint8_t *surrounds;
     int turn[SIMPLE_MAX_CANDIDATES];
-    double boxes[4 * SIMPLE_MAX_CANDIDATES];
+    double boxes[4 * SIMPLE_MAX_CANDIDATES];  /* of each one's part: x, y low, then high */
     double part[SIMPLE_MAX_CANDIDATES][2 * CLIP_ROOM];  /* each one's part of the square */
     int part_m[SIMPLE_MAX_CANDIDATES];
     double part_area[SIMPLE_MAX_CANDIDATES];
@@ -730,6 +730,7 @@ static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, i
                 region_m = sp->part_m[other];
                 sp->common[i][j] = sp->part_area[other];
             } else {
+                /* (parts whose boxes only touch meet in a line at most) */
                 const double *bi = sp->boxes + 4 * i, *bj = sp->boxes + 4 * j;
                 if (bi[2] <= bj[0] || bj[2] <= bi[0] || bi[3] <= bj[1] || bj[3] <= bi[1]) continue;
                 const int64_t ib = c->offsets[cand[i]], ie = c->offsets[cand[i] + 1];
@@ -815,16 +816,22 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             if (e - b > SIMPLE_MAX_VERTICES) return 0;
             sp->turn[i] = convex_turn(c->xy, b, e);
             if (sp->turn[i] == 0) return 0;
-            ht__bbox(c->xy, b, e, sp->boxes + 4 * i);
             sp->part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, sp->part[i]);
             if (sp->part_m[i] < 0) return 0;
             sp->part_area[i] = sp->part_m[i] > 0 ? outline_area(sp->part[i], sp->part_m[i], x0, y0) : 0;
         }
         sp->key_lo[i] = INFINITY;
         sp->key_hi[i] = -INFINITY;
+        double *box = sp->boxes + 4 * i;
+        box[0] = box[1] = INFINITY;
+        box[2] = box[3] = -INFINITY;
         const double *plane = c->planes + 3 * (size_t)cand[i];
         for (int v = 0; v < sp->part_m[i]; v++) {
             const double x = sp->part[i][2 * v], y = sp->part[i][2 * v + 1];
+            box[0] = ht__fmin(box[0], x);
+            box[1] = ht__fmin(box[1], y);
+            box[2] = ht__fmax(box[2], x);
+            box[3] = ht__fmax(box[3], y);
             const double key = key_at(c, cand[i], x, y);
             sp->key_lo[i] = ht__fmin(sp->key_lo[i], key);
             sp->key_hi[i] = ht__fmax(sp->key_hi[i], key);
