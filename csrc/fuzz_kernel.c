@@ -9,7 +9,7 @@
  * ht_classify and ht_winding with any polygon number, and
  * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra, and
  * ht_project on them from any camera, and ht_share_coplanar_planes on their
- * planes.  The kernel must return
+ * planes, and ht_composite on made-up fragments.  The kernel must return
  * a status, never crash, hang or read out of bounds (every buffer is a
  * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
  * and an HT_OK display file must scan to ids in -1 .. n_polygons - 1.
@@ -209,6 +209,58 @@ static void scan_made_up(reader *r)
     free(scratch);
     free(d.entries);
     free(d.segments);
+}
+
+/* ht_composite on made-up fragments: some off the image or naming polygons
+ * not in the table, weights and values of any bits.  It must refuse those
+ * and leave the image as it was, and else change only the pixels named,
+ * each to a value in [0, 1] or a NaN. */
+static void composite_made_up(reader *r)
+{
+    const int32_t width = (int32_t)(take(r, 1) % 20) - 1, height = (int32_t)(take(r, 1) % 20) - 1;
+    const int32_t channels = (int32_t)(take(r, 1) % 6);
+    const int64_t n = (int64_t)(take(r, 1) % 48), rows = (int64_t)(take(r, 1) % 8);
+    const int by_table = (int)(take(r, 1) % 2);
+    const size_t pixels = width > 0 && height > 0 ? (size_t)width * (size_t)height : 0;
+    const size_t c = channels > 0 ? (size_t)channels : 0;
+    ht_fragment *fragments = xmalloc((size_t)n * sizeof *fragments);
+    double *values = xmalloc((size_t)n * c * sizeof *values);
+    double *table = xmalloc((size_t)rows * c * sizeof *table);
+    double *image = xmalloc(pixels * c * sizeof *image), *before = xmalloc(pixels * c * sizeof *before);
+    for (int64_t i = 0; i < n; i++) {
+        ht_fragment *f = &fragments[i];
+        f->weight = take_double(r, 1, (int)(take(r, 1) % 2));
+        f->x = (int32_t)(take(r, 1) % 24) - 2;
+        f->y = (int32_t)(take(r, 1) % 24) - 2;
+        f->polygon = (int32_t)(take(r, 1) % 12) - 2;
+        f->unused = 0;
+    }
+    for (size_t i = 0; i < (size_t)n * c; i++) values[i] = take_double(r, 1, (int)(take(r, 1) % 2));
+    for (size_t i = 0; i < (size_t)rows * c; i++) table[i] = take_double(r, 1, (int)(take(r, 1) % 2));
+    for (size_t i = 0; i < pixels * c; i++) image[i] = before[i] = 0.5;
+    ht_composite_input in = {fragments, n, by_table ? NULL : values, by_table ? table : NULL, rows,
+                             width, height, channels};
+    const int status = ht_composite(&in, image);
+    if (status != HT_OK && status != HT_ERR_ARGUMENT) fail("ht_composite: unexpected status");
+    if (status == HT_OK) {
+        uint8_t *named = xmalloc(pixels);
+        memset(named, 0, pixels);
+        for (int64_t i = 0; i < n; i++) named[(size_t)fragments[i].y * (size_t)width + (size_t)fragments[i].x] = 1;
+        for (size_t p = 0; p < pixels; p++)
+            for (size_t k = 0; k < c; k++) {
+                const double v = image[p * c + k];
+                if (named[p] ? !(isnan(v) || (v >= 0 && v <= 1)) : v != before[p * c + k])
+                    fail("ht_composite: a pixel out of [0, 1], or one not named changed");
+            }
+        free(named);
+    } else if (pixels * c > 0 && memcmp(image, before, pixels * c * sizeof *image) != 0) {
+        fail("ht_composite: refused, but changed the image");
+    }
+    free(before);
+    free(image);
+    free(table);
+    free(values);
+    free(fragments);
 }
 
 /* ht_hidden_back_faces on the polygons lifted to 3-D (offsets as they are,
@@ -582,6 +634,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     project_polygons(&r, xy, offsets, n, nv, side, hostile);
     share_planes(xy, offsets, n, nv, planes, options.width, options.height);
     scan_made_up(&r);
+    composite_made_up(&r);
     free(planes);
     free(xy);
     free(offsets);

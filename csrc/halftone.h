@@ -213,6 +213,26 @@ size_t ht_scan_scratch_size(int64_t n_records, int32_t width, int32_t height, in
 int ht_scan(const ht_display_file *display_file, int32_t width, int32_t height, int32_t threads,
             void *scratch, size_t scratch_size, int32_t *ids);
 
+/* Anti-aliased pixels (composite.c): each pixel a fragment names gets the
+ * sum over its fragments of weight x value, clipped to [0, 1]; the other
+ * pixels keep theirs.  A fragment's value is its own row of `values`, or,
+ * when `values` is NULL, its polygon's row of `table`, whose last row is the
+ * background's (polygon -1).  The sums run in the fragments' order. */
+typedef struct ht_composite_input {
+    const ht_fragment *fragments;  /* [n_fragments], each in the image       */
+    int64_t n_fragments;
+    const double *values;          /* [n_fragments][channels], or NULL ...   */
+    const double *table;           /* ... [table_rows][channels]             */
+    int64_t table_rows;
+    int32_t width;
+    int32_t height;
+    int32_t channels;              /* 1 .. 4                                 */
+} ht_composite_input;
+
+/* Writes image[height][width][channels]; HT_ERR_ARGUMENT (and no pixel
+ * changed) for a fragment off the image or a polygon not in the table. */
+int ht_composite(const ht_composite_input *in, double *image);
+
 /* World polygons, for finding the back faces of closed surfaces (closed.c). */
 typedef struct ht_back_faces_input {
     int64_t n_polygons;

@@ -321,6 +321,73 @@ def test_fragments_are_summed_per_pixel_in_any_order(order):
     assert image[0, 0] == 0.9 and image[1, 1] == 0.9
 
 
+def _fragments(xs, ys, polygons, weights):
+    from halftone.kernel import FRAGMENT_DTYPE
+
+    fragments = np.zeros(len(xs), dtype=FRAGMENT_DTYPE)
+    fragments["x"], fragments["y"] = xs, ys
+    fragments["polygon"], fragments["weight"] = polygons, weights
+    return fragments
+
+
+def test_fragments_are_summed_in_their_order_one_by_one():
+    # Sums in the list's order, each product rounded and then added: the
+    # same bits on every run and machine (numpy's reduceat reorders).
+    from halftone.antialias import composite
+
+    rng = np.random.default_rng(7)
+    weights, values = rng.random(9), rng.random((9, 3))
+    image = np.full((1, 2, 3), 0.25)
+    composite(image, _fragments([1] * 9, [0] * 9, [0] * 9, weights), values)
+    expected = np.zeros(3)
+    for w, v in zip(weights, values):
+        expected = expected + w * v
+    assert np.array_equal(image[0, 1], np.clip(expected, 0, 1))
+    assert np.array_equal(image[0, 0], [0.25, 0.25, 0.25])
+
+
+def test_a_table_of_polygon_values_gives_what_values_taken_from_it_give():
+    # The flat mode's path: each fragment's polygon's row of the table, the
+    # background (-1) its last row; the same bits as the values taken.
+    from halftone.antialias import composite
+
+    rng = np.random.default_rng(3)
+    table = rng.random((5, 3))
+    n = 40
+    fragments = _fragments(rng.integers(0, 6, n), rng.integers(0, 4, n), rng.integers(-1, 4, n),
+                           rng.random(n) / 3)
+    by_table, by_values = np.full((4, 6, 3), 0.5), np.full((4, 6, 3), 0.5)
+    composite(by_table, fragments, table=table)
+    composite(by_values, fragments, np.take(table, fragments["polygon"].astype(np.intp), axis=0))
+    assert np.array_equal(by_table, by_values)
+    gray = np.full((4, 6), 0.5)  # one channel: a table of one column
+    composite(gray, fragments, table=table[:, :1])
+    assert np.array_equal(gray, by_values[:, :, 0])
+
+
+@pytest.mark.parametrize("bad", ["x", "y", "polygon", "background"])
+def test_a_fragment_off_the_image_or_the_table_is_refused_and_nothing_written(bad):
+    from halftone.antialias import composite
+
+    fragments = _fragments([0, 1], [0, 1], [0, 1], [0.5, 0.5])
+    table = np.array([[0.1], [0.2], [0.0]])
+    fragments[1][{"x": "x", "y": "y", "polygon": "polygon", "background": "polygon"}[bad]] = \
+        {"x": 3, "y": 2, "polygon": 2, "background": -2}[bad]
+    image = np.full((2, 3), 0.75)
+    with pytest.raises(ValueError, match="off the image or names a polygon not in the table"):
+        composite(image, fragments, table=table)
+    assert np.all(image == 0.75)
+
+
+def test_a_picture_not_contiguous_is_written_all_the_same():
+    from halftone.antialias import composite
+
+    image = np.full((3, 4, 3), 0.5)[:, ::2]   # (3, 2, 3), a view with strides
+    composite(image, _fragments([1], [2], [0], [0.5]), table=np.array([[1.0, 0.0, 0.5], [0, 0, 0]]))
+    assert np.array_equal(image[2, 1], [0.5, 0.0, 0.25])
+    assert np.all(image[:2] == 0.5) and np.all(image[2, 0] == 0.5)
+
+
 @pytest.mark.parametrize("threads", [1, 2])
 def test_more_fragments_than_the_first_room_are_kept(threads):
     # A fan of 120 thin triangles across a 16 x 16 picture: each is seen in

@@ -12,32 +12,29 @@ from __future__ import annotations
 
 import numpy as np
 
+from halftone import kernel
+
 
 def fragment_pixels(fragments: np.ndarray, width: int) -> np.ndarray:
     """The flat pixel index (y * width + x) of each fragment, int64."""
     return fragments["y"].astype(np.int64) * width + fragments["x"]
 
 
-def composite(image: np.ndarray, fragments: np.ndarray, values: np.ndarray,
-              pixels: np.ndarray = None) -> np.ndarray:
+def composite(image: np.ndarray, fragments: np.ndarray, values: np.ndarray = None, *,
+              table: np.ndarray = None) -> np.ndarray:
     """Replace the fragments' pixels of ``image`` ((h, w) or (h, w, c)) by their
-    weighted sums; ``values`` (n, c) is each fragment's polygon's value there
-    (``pixels``: their fragment_pixels, if already at hand)."""
-    height, width = image.shape[:2]
-    flat = image.reshape(height * width, -1)
+    weighted sums, clipped to [0, 1].  Each fragment's value is its row of
+    ``values`` (n, c), or, for a mode that gives a polygon one value all
+    over, its polygon's row of ``table`` (shading.polygon_values).  A pixel's
+    fragments are summed in the order given, wherever they are in the list:
+    the same bits on every run.  The sums are in C (csrc/composite.c): in
+    numpy they took several passes and arrays of the fragments' size."""
     if not len(fragments):
         return image
-    if pixels is None:
-        pixels = fragment_pixels(fragments, width)
-    weighted = values * fragments["weight"][:, None]
-    # The kernel gives each pixel's fragments one after another: sum each run.
-    starts = np.flatnonzero(np.concatenate(([True], pixels[1:] != pixels[:-1])))
-    at = pixels[starts]
-    if np.bincount(at, minlength=height * width).max() == 1:
-        flat[at] = np.clip(np.add.reduceat(weighted, starts, axis=0), 0.0, 1.0)
-        return image
-    touched = np.unique(pixels)  # a pixel's fragments apart: added one by one
-    flat[touched] = 0.0
-    np.add.at(flat, pixels, weighted)  # a fixed order: same bits on every run
-    flat[touched] = np.clip(flat[touched], 0.0, 1.0)
+    target = image
+    if image.dtype != np.float64 or not image.flags.c_contiguous:
+        target = np.ascontiguousarray(image, dtype=np.float64)
+    kernel.composite(target, fragments, values=values, table=table)
+    if target is not image:
+        image[...] = target
     return image

@@ -296,6 +296,44 @@ def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = No
     return ids
 
 
+def composite(image: np.ndarray, fragments: np.ndarray, values: Optional[np.ndarray] = None,
+              table: Optional[np.ndarray] = None) -> None:
+    """Each pixel the fragments name, in the float64 C-contiguous ``image``
+    ((h, w) or (h, w, c)), set to the sum of its fragments' weight x value,
+    clipped to [0, 1] (csrc/composite.c).  A fragment's value is its row of
+    ``values`` (n, c), or else its polygon's row of ``table`` (t, c), whose
+    last row is the background's (polygon -1)."""
+    if image.dtype != np.float64 or not image.flags.c_contiguous or not image.flags.writeable:
+        raise ValueError("image: expected a writeable C-contiguous float64 array")
+    if image.ndim not in (2, 3):
+        raise ValueError(f"image: expected shape (h, w) or (h, w, c), got {image.shape}")
+    height, width = image.shape[:2]
+    channels = image.shape[2] if image.ndim == 3 else 1
+    fragments = np.ascontiguousarray(fragments, dtype=FRAGMENT_DTYPE)
+    if (values is None) == (table is None):
+        raise ValueError("composite: give either values or table")
+    if not len(fragments):
+        return
+    given = values if values is not None else table
+    rows = _as_c(np.reshape(given, (len(given), -1)), np.float64, (channels,),
+                 "values" if values is not None else "table")
+    if values is not None and len(rows) != len(fragments):
+        raise ValueError(f"values: expected {len(fragments)} rows, one a fragment, got {len(rows)}")
+    c = ffi.new("ht_composite_input *")
+    c.fragments = ffi.from_buffer("ht_fragment[]", fragments) if len(fragments) else ffi.NULL
+    c.n_fragments = len(fragments)
+    buffer = ffi.from_buffer("double[]", rows) if len(rows) else ffi.NULL
+    if values is not None:
+        c.values = buffer
+    else:
+        c.table, c.table_rows = buffer, len(rows)
+    c.width, c.height, c.channels = width, height, channels
+    status = lib.ht_composite(c, ffi.from_buffer("double[]", image))
+    if status == lib.HT_ERR_ARGUMENT:
+        raise ValueError("composite: a fragment lies off the image or names a polygon not in the table")
+    _check("ht_composite", status)
+
+
 RELATIONS = {lib.HT_DISJOINT: "disjoint", lib.HT_INTERSECTING: "intersecting",
              lib.HT_SURROUNDING: "surrounding"}
 

@@ -19,7 +19,7 @@ from halftone.limits import Limits, current_limits
 from halftone.scene import Scene
 from halftone.antialias import composite, fragment_pixels
 from halftone.closed_surfaces import hidden_back_faces
-from halftone.shading import opaque_polygons, point_values, shade, translucent_polygons
+from halftone.shading import opaque_polygons, point_values, polygon_values, shade, translucent_polygons
 
 #: The decision procedure used unless asked otherwise: the one that wins the
 #: benchmark on most scenes (README, "The three decision procedures").
@@ -144,10 +144,14 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
                   highlight=options.highlight, stats=shading_stats,
                   entries=entries if layers is not None else None, layers=layers)
     if len(fragments):
-        pixels = fragment_pixels(fragments, width)
-        values = point_values(scene, screen, pixels, fragments["polygon"], width, mode=options.mode,
-                              falloff=options.falloff, highlight=options.highlight)
-        composite(image, fragments, values, pixels)
+        table = polygon_values(scene, screen, options.mode)  # flat: no value a fragment to make
+        if table is not None:
+            composite(image, fragments, table=table)
+        else:
+            values = point_values(scene, screen, fragment_pixels(fragments, width), fragments["polygon"],
+                                  width, mode=options.mode, falloff=options.falloff,
+                                  highlight=options.highlight)
+            composite(image, fragments, values)
     # Kernel polygon numbers back to the scene's indices, for the map and the
     # display file: the same numbers when every polygon went to the kernel
     # (the projection keeps them in order), so nothing to look up then.  The

@@ -197,6 +197,16 @@ def _flat(scene, screen, kernel_ids, channels, info) -> np.ndarray:
     return np.take(_flat_table(scene, screen, channels), kernel_ids.ravel().astype(np.intp), axis=0)
 
 
+def polygon_values(scene: Scene, screen: ScreenPolygons, mode: Optional[str] = None) -> Optional[np.ndarray]:
+    """(n + 1, channels): each screen polygon's value wherever it is seen, and
+    the background's last, for a mode that gives a polygon one value all
+    over (flat); None for the others, whose values point_values gives."""
+    mode = resolve_mode(scene, mode)
+    if mode != "flat":
+        return None
+    return _flat_table(scene, screen, picture_channels(scene, mode))
+
+
 def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polygons: np.ndarray,
                  width: int, *, mode: Optional[str] = None, falloff: Optional[str] = None,
                  highlight: Optional[str] = None) -> np.ndarray:
