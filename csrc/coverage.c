@@ -109,8 +109,12 @@ static int exact_square(ht__coverage *c, double x0, double y0, double size,
 static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
                           const int32_t *cand, const uint8_t *surrounds, int n);
 
+/* `classified`: cand[] and surrounds[] are the classification of the
+ * candidates against this very square (a pixel the subdivision above
+ * found complex), which then is not done again. */
 static void sample_square(ht__coverage *c, double x0, double y0, double size, double sample,
-                          const int32_t *cand, const uint8_t *surrounds, int n, int depth)
+                          const int32_t *cand, const uint8_t *surrounds, int n, int depth,
+                          int classified)
 {
     const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size;
     const int exact = c->aa == HT_AA_EXACT;
@@ -125,23 +129,29 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
     }
     /* the square its samples span; exact areas: all of it */
     const double h = exact ? 0.5 * size : 0.5 * size - 0.5 * sample;
-    int32_t *sub = c->stack + (size_t)depth * c->n_polygons;
-    uint8_t *sub_s = c->stack_surrounds + (size_t)depth * c->n_polygons;
-    int m = 0, n_surround = 0;
-    for (int i = 0; i < n; i++) {
-        const int32_t k = cand[i];
-        int r = HT_SURROUNDING;
-        if (!surrounds[i]) {
-            double bb[4];
-            ht__bbox(c->xy, c->offsets[k], c->offsets[k + 1], bb);
-            r = ht__relation(c->xy, c->offsets[k], c->offsets[k + 1], bb, cx, cy, h);
+    const int32_t *sub = cand;
+    const uint8_t *sub_s = surrounds;
+    int m = n;
+    if (!classified) {
+        int32_t *into = c->stack + (size_t)depth * c->n_polygons;
+        uint8_t *into_s = c->stack_surrounds + (size_t)depth * c->n_polygons;
+        m = 0;
+        for (int i = 0; i < n; i++) {
+            const int32_t k = cand[i];
+            int r = HT_SURROUNDING;
+            if (!surrounds[i]) {
+                double bb[4];
+                ht__bbox(c->xy, c->offsets[k], c->offsets[k + 1], bb);
+                r = ht__relation(c->xy, c->offsets[k], c->offsets[k + 1], bb, cx, cy, h);
+            }
+            if (r == HT_DISJOINT) continue;
+            into[m] = k;
+            into_s[m++] = r == HT_SURROUNDING;
         }
-        if (r == HT_DISJOINT) continue;
-        sub[m] = k;
-        sub_s[m++] = r == HT_SURROUNDING;
-        n_surround += r == HT_SURROUNDING;
+        c->tests += n;
+        sub = into;
+        sub_s = into_s;
     }
-    c->tests += n;
     if (m == 0) {
         add(c, -1, size * size);
         return;
@@ -188,7 +198,7 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
     const double half = 0.5 * size;
     for (int q = 0; q < 4; q++)
         sample_square(c, x0 + (q & 1) * half, y0 + (q >> 1) * half, half, sample,
-                      sub, sub_s, m, depth + 1);
+                      sub, sub_s, m, depth + 1, 0);
 }
 
 /* --- Exact --------------------------------------------------------------- */
@@ -898,7 +908,7 @@ static int areas_add_up(const ht__coverage *c)
 }
 
 int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
-                       const int32_t *cand, const uint8_t *surrounds, int n)
+                       const int32_t *cand, const uint8_t *surrounds, int n, int classified)
 {
     c->n_acc = 0;
     c->fallbacks = 0;
@@ -907,18 +917,18 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
     if (c->aa == HT_AA_EXACT && n > 2 * c->max_exact_candidates) {
         /* more polygons in one pixel than slabs can afford: 16 x 16 samples */
         c->aa = HT_AA_EXACT_FALLBACK;
-        sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+        sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0, classified);
         c->aa = HT_AA_EXACT;
         return 0;
     }
-    sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+    sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0, classified);
     if (c->aa == HT_AA_EXACT && !areas_add_up(c)) {
         /* Rounding gone wrong (vertices 1e200 pixels off, whose products
          * overflow): the pixel sampled 16 x 16 instead, whose shares add up
          * to it by construction. */
         c->n_acc = 0;
         c->aa = HT_AA_EXACT_FALLBACK;
-        sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0);
+        sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0, classified);
         c->aa = HT_AA_EXACT;
         return 0;
     }
@@ -937,7 +947,7 @@ int ht__push_fragment(ht_display_file *out, int32_t x, int32_t y, int32_t polygo
     return HT_OK;
 }
 
-int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n,
+int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n, int classified,
                         ht_display_file *out, ht_stats *stats)
 {
     /* By polygon number: the subdivision's lists come in an order that
@@ -956,7 +966,7 @@ int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n,
         c->cand_surrounds[at] = surrounds;
     }
     c->tests = 0;
-    const int exact = ht__pixel_coverage(c, px, py, c->cand, c->cand_surrounds, n);
+    const int exact = ht__pixel_coverage(c, px, py, c->cand, c->cand_surrounds, n, classified);
     stats->aa_pixels++;
     stats->aa_tests += c->tests;
     if (c->aa == HT_AA_EXACT && !exact) stats->aa_exact_fallbacks++;

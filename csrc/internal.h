@@ -171,15 +171,20 @@ void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, in
 
 /* Fill c->acc_* with the area each polygon (-1: background) is seen in,
  * within the pixel (px, py), among candidates cand[0 .. n) (surrounds[i]:
- * cand[i] covers the whole pixel).  Returns 0 if exact fell back to samples. */
+ * cand[i] covers the whole pixel).  `classified`: they were classified
+ * against the pixel's own square already (the quadtree's last level), those
+ * found disjoint left out and surrounds[] set for those found surrounding;
+ * else they are classified against it first.  Returns 0 if exact fell back
+ * to samples. */
 int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
-                       const int32_t *cand, const uint8_t *surrounds, int n);
+                       const int32_t *cand, const uint8_t *surrounds, int n, int classified);
 
 /* Anti-alias the pixel (px, py) among the candidates c->cand[0 .. n) (and
- * c->cand_surrounds): a fragment onto `out` for each polygon seen in some of
- * it, and the aa_* counts into stats.  HT_OK, or HT_ERR_CAPACITY when `out`
- * has no room for the fragments. */
-int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n,
+ * c->cand_surrounds; `classified` as for ht__pixel_coverage): a fragment
+ * onto `out` for each polygon seen in some of it, and the aa_* counts into
+ * stats.  HT_OK, or HT_ERR_CAPACITY when `out` has no room for the
+ * fragments. */
+int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n, int classified,
                         ht_display_file *out, ht_stats *stats);
 
 /* Append one fragment to `out`: HT_OK, or HT_ERR_CAPACITY when it is full. */

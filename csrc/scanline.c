@@ -368,7 +368,8 @@ static void antialias_pixel(scanline *s, int32_t x, int64_t s_lo, int64_t top,
         c->cand_surrounds[n++] = 0;
     }
     emit_run(s, x, 1, nearest_at_centre(s, s_lo, top, p_lo, p_seen, x + 0.5));
-    const int status = ht__antialias_pixel(c, x, s->run_row, n, s->out, s->stats);
+    /* (classified against the row's x-intervals, not the pixel's square) */
+    const int status = ht__antialias_pixel(c, x, s->run_row, n, 0, s->out, s->stats);
     if (status != HT_OK) s->status = status;
 }
 

@@ -828,7 +828,8 @@ static void antialias(subdivision *s, int32_t x0, int32_t y0,
         c->cand_surrounds[n++] = 0;
     }
     emit(s, x0, y0, 1, nearest_at(s, s_lo, top, p_lo, p_seen, x0 + 0.5, y0 + 0.5));
-    const int status = ht__antialias_pixel(c, x0, y0, n, s->out, s->stats);
+    /* (classified against this very square just now, in visit) */
+    const int status = ht__antialias_pixel(c, x0, y0, n, 1, s->out, s->stats);
     if (status != HT_OK) s->status = status;
 }
 
