@@ -6,9 +6,11 @@ from click.testing import CliRunner
 
 from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
-from halftone.render import (THREADS_MAX_POLYGONS_PER_PIXEL, THREADS_MIN_PIXELS_AA,
-                             THREADS_MIN_POLYGONS, THREADS_MIN_POLYGONS_AA, RenderOptions,
-                             automatic_threads, available_cores, render)
+from halftone.bench_scenes import slivers
+from halftone.render import (SCAN_THREADS_MIN_PIXELS, THREADS_MAX_POLYGONS_PER_PIXEL,
+                             THREADS_MIN_OUTLINE, THREADS_MIN_PIXELS_AA, THREADS_MIN_POLYGONS,
+                             THREADS_MIN_POLYGONS_AA, RenderOptions, automatic_threads,
+                             available_cores, outline_length, render, scan_threads)
 from halftone.scene import parse_scene
 
 
@@ -20,6 +22,32 @@ def kernel_polygons(stats) -> int:
 def test_small_scenes_take_one_thread_and_big_ones_every_core():
     assert automatic_threads(THREADS_MIN_POLYGONS - 1, 512 * 512) == 1
     assert automatic_threads(THREADS_MIN_POLYGONS, 512 * 512) == min(64, available_cores())
+
+
+def test_few_polygons_with_long_outlines_take_threads_too():
+    cores = min(64, available_cores())
+    assert automatic_threads(10, 512 * 512, outline=THREADS_MIN_OUTLINE - 1) == 1
+    assert automatic_threads(10, 512 * 512, outline=THREADS_MIN_OUTLINE) == cores
+    assert automatic_threads(10, 512 * 512) == 1  # no outline given: by the count alone
+    # (but not so many polygons a pixel that each thread's copy of them costs more)
+    assert automatic_threads(200, 100, outline=10 * THREADS_MIN_OUTLINE) == 1
+    scene = parse_scene(slivers(160, 120))  # 49 thin triangles, some 9000 pixels of edges
+    auto = render(scene, RenderOptions())
+    assert auto.stats["threads"] == cores
+    one = render(scene, RenderOptions(threads=1))
+    assert np.array_equal(auto.ids, one.ids) and np.array_equal(auto.image, one.image)
+
+
+def test_the_outline_is_the_length_of_every_edge_closing_edges_too():
+    xy = np.array([[0, 0], [3, 0], [3, 4], [10, 10], [11, 10], [11, 11], [10, 11]], dtype=float)
+    assert outline_length(xy, np.array([0, 3, 7])) == 3 + 4 + 5 + 4
+    assert outline_length(np.zeros((0, 2)), np.array([0])) == 0
+
+
+def test_small_pictures_are_scanned_on_one_thread():
+    assert scan_threads(SCAN_THREADS_MIN_PIXELS - 1, 2) == 1
+    assert scan_threads(SCAN_THREADS_MIN_PIXELS, 2) == 2
+    assert scan_threads(SCAN_THREADS_MIN_PIXELS, 1) == 1
 
 
 def test_anti_aliasing_takes_threads_from_fewer_polygons():

@@ -71,6 +71,19 @@ THREADS_MIN_PIXELS_AA = 96 * 72
 #: each edge pixel is work enough (--aa exact 10-30% faster on two threads
 #: at 1 to 2.3 polygons a pixel).
 THREADS_MAX_POLYGONS_PER_PIXEL = 0.75
+#: Fewer polygons take threads too when their outlines are long: the
+#: subdivision's work is in the squares along the edges.  Measured on the
+#: benchmark's scenes at 160x120, one thread against two, the subdivision
+#: alone: outlines of 1600 and 2000 pixels (cubes, few large) 0.18-0.19
+#: against 0.23 ms, 3700 (interpenetrating) 0.34 against 0.31, 9100 (49
+#: slivers) 0.70 against 0.56; the whole render: interpenetrating 0.66-0.67
+#: against 0.69-0.71 ms, slivers 1.08 against 0.99-1.01.
+THREADS_MIN_OUTLINE = 6000
+#: The scan shares its rows out from this many pixels.  Measured, one thread
+#: against two: 240x240 0.11 against 0.17-0.22 ms, 320x320 a tie, 512x512
+#: 0.28 against 0.24 (6 polygons) and 2.1 against 1.9 (100k), 1024x1024 0.78
+#: against 0.52 and 7.4 against 5.5-6.1.
+SCAN_THREADS_MIN_PIXELS = 320 * 320
 
 
 def available_cores() -> int:
@@ -81,16 +94,31 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def automatic_threads(n_polygons: int, pixels: int, aa=0) -> int:
+def automatic_threads(n_polygons: int, pixels: int, aa=0, outline: Optional[float] = None) -> int:
     """Threads for one subdivision of n_polygons over a picture of ``pixels``:
-    one per core, but one for small scenes, for small anti-aliased pictures,
-    and (without anti-aliasing) for small pictures of many polygons."""
+    one per core, but one for small scenes (unless their ``outline``, the
+    length of their edges in pixels, is long), for small anti-aliased
+    pictures, and (without anti-aliasing) for small pictures of many polygons."""
     if aa in (0, "0"):
-        if n_polygons < THREADS_MIN_POLYGONS or n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
+        if n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
+            return 1
+        if n_polygons < THREADS_MIN_POLYGONS and (outline is None or outline < THREADS_MIN_OUTLINE):
             return 1
     elif n_polygons < THREADS_MIN_POLYGONS_AA or pixels < THREADS_MIN_PIXELS_AA:
         return 1
     return min(64, available_cores())
+
+
+def scan_threads(pixels: int, threads: int) -> int:
+    """Threads for scanning a picture of ``pixels`` after a subdivision on ``threads``: one for small pictures."""
+    return threads if pixels >= SCAN_THREADS_MIN_PIXELS else 1
+
+
+def outline_length(xy: np.ndarray, offsets: np.ndarray) -> float:
+    """The summed length, in pixels, of the edges of screen polygons (xy, offsets)."""
+    following = np.arange(1, len(xy) + 1)
+    following[offsets[1:] - 1] = offsets[:-1]  # each polygon's last point to its first
+    return float(np.hypot(*(xy[following] - xy).T).sum()) if len(xy) else 0.0
 
 
 def image_size(scene: Scene, options: RenderOptions, limits: Optional[Limits] = None) -> tuple[int, int]:
@@ -123,7 +151,14 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     translucent = translucent_polygons(scene, screen, options.mode)
-    threads = options.threads if options.threads is not None else automatic_threads(screen.kernel.n_polygons, width * height, options.aa)
+    n_kernel = screen.kernel.n_polygons
+    if options.threads is not None:
+        threads = options.threads
+    else:
+        outline = None  # (only where it decides, and cheap: a small scene's)
+        if options.aa in (0, "0") and n_kernel < THREADS_MIN_POLYGONS:
+            outline = outline_length(screen.kernel.xy, screen.kernel.offsets)
+        threads = automatic_threads(n_kernel, width * height, options.aa, outline)
     if not 1 <= threads <= 64:
         raise ValueError(f"threads must be from 1 to 64, got {threads}")
     try:
@@ -135,7 +170,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    kernel_ids = kernel.scan(entries, width, height, segments, threads=threads)
+    kernel_ids = kernel.scan(entries, width, height, segments,
+                             threads=threads if options.threads is not None else scan_threads(width * height, threads))
     times["scan"] = time.perf_counter() - t
 
     t = time.perf_counter()
