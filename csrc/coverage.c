@@ -148,7 +148,7 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
             into[m] = k;
             into_s[m++] = r == HT_SURROUNDING;
         }
-        c->tests += n;
+        if (depth > 0) c->tests += n;  /* (aa_tests: those below pixel size) */
         sub = into;
         sub_s = into_s;
     }

@@ -165,6 +165,26 @@ def test_the_map_is_the_same_with_anti_aliasing(method):
         assert np.array_equal(render(scene, RenderOptions(aa=aa, method=method)).ids, ids)
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_aa_tests_counts_the_classifications_below_pixel_size_alike_for_every_method(method):
+    # One triangle.  Exact areas need no classification below pixel size:
+    # none counted, whether the pixel's own square was classified by the
+    # quadtree (quad, edge) or again in the pixel (scanline, whose rows are
+    # classified by their x-intervals).  With --aa 1 each edge pixel is split
+    # once into four samples, each testing its one candidate (but where the
+    # edge method takes a pixel's one line whole).
+    scene = parse_scene({"width": 32, "height": 24, "camera": {"projection": "orthographic", "scale": 1.0},
+                         "polygons": [{"vertices": [[-0.7, -0.5, 0], [0.8, -0.3, 0], [0.1, 0.6, 0]]}]})
+    exact = render(scene, RenderOptions(aa="exact", method=method)).stats
+    assert exact["aa_pixels"] > 0 and exact["aa_tests"] == 0
+    one = render(scene, RenderOptions(aa=1, method=method)).stats
+    assert one["aa_pixels"] > 0
+    if method == "edge":
+        assert one["aa_tests"] <= 4 * one["aa_pixels"]
+    else:
+        assert one["aa_tests"] == 4 * one["aa_pixels"]
+
+
 @pytest.mark.parametrize("aa", [2, "exact"])
 @pytest.mark.parametrize("method", METHODS)
 def test_threads_change_nothing_with_anti_aliasing(method, aa):
@@ -377,6 +397,24 @@ def test_a_fragment_off_the_image_or_the_table_is_refused_and_nothing_written(ba
     with pytest.raises(ValueError, match="off the image or names a polygon not in the table"):
         composite(image, fragments, table=table)
     assert np.all(image == 0.75)
+
+
+def test_composite_says_what_is_wrong_with_its_arrays():
+    from halftone import kernel
+
+    fragments = _fragments([0], [0], [0], [1.0])
+    with pytest.raises(ValueError, match=r"image: expected shape .* c 1 to 4, got \(2, 2, 5\)"):
+        kernel.composite(np.zeros((2, 2, 5)), fragments, table=np.zeros((2, 5)))
+    with pytest.raises(ValueError, match=r"table: expected shape \(n, 3\), got \(0, 3\)"):
+        kernel.composite(np.zeros((2, 2, 3)), fragments, table=np.zeros((0, 3)))
+    with pytest.raises(ValueError, match="values: expected 1 rows"):
+        kernel.composite(np.zeros((2, 2)), fragments, values=np.zeros((3, 1)))
+    # fragments of other field types are read by their names
+    other = np.zeros(1, dtype=[("polygon", "<i8"), ("y", "<i8"), ("x", "<i8"), ("weight", "<f4")])
+    other["x"], other["weight"] = 1, 0.5
+    image = np.zeros((2, 2))
+    kernel.composite(image, other, table=np.array([[1.0], [0.0]]))
+    assert image.tolist() == [[0.0, 0.5], [0.0, 0.0]]
 
 
 def test_a_picture_not_contiguous_is_written_all_the_same():

@@ -29,6 +29,8 @@ def test_few_polygons_with_long_outlines_take_threads_too():
     assert automatic_threads(10, 512 * 512, outline=THREADS_MIN_OUTLINE - 1) == 1
     assert automatic_threads(10, 512 * 512, outline=THREADS_MIN_OUTLINE) == cores
     assert automatic_threads(10, 512 * 512) == 1  # no outline given: by the count alone
+    # (nor on a picture of too few tiles to share out)
+    assert automatic_threads(10, THREADS_MIN_PIXELS_AA - 1, outline=10 * THREADS_MIN_OUTLINE) == 1
     # (but not so many polygons a pixel that each thread's copy of them costs more)
     assert automatic_threads(200, 100, outline=10 * THREADS_MIN_OUTLINE) == 1
     scene = parse_scene(slivers(160, 120))  # 49 thin triangles, some 9000 pixels of edges
@@ -38,10 +40,31 @@ def test_few_polygons_with_long_outlines_take_threads_too():
     assert np.array_equal(auto.ids, one.ids) and np.array_equal(auto.image, one.image)
 
 
-def test_the_outline_is_the_length_of_every_edge_closing_edges_too():
+def test_the_outline_is_the_length_of_every_edge_in_the_picture_closing_edges_too():
     xy = np.array([[0, 0], [3, 0], [3, 4], [10, 10], [11, 10], [11, 11], [10, 11]], dtype=float)
-    assert outline_length(xy, np.array([0, 3, 7])) == 3 + 4 + 5 + 4
-    assert outline_length(np.zeros((0, 2)), np.array([0])) == 0
+    assert outline_length(xy, np.array([0, 3, 7]), 20, 20) == 3 + 4 + 5 + 4
+    assert outline_length(np.zeros((0, 2)), np.array([0]), 20, 20) == 0
+    # what lies off the picture counts as far as its border: a huge square
+    # round a 20 x 10 picture, as its border
+    huge = np.array([[-1e6, -1e6], [1e6, -1e6], [1e6, 1e6], [-1e6, 1e6]])
+    assert outline_length(huge, np.array([0, 4]), 20, 10) == 2 * (20 + 10)
+    across = np.array([[-50.0, 5.0], [70.0, 5.0], [70.0, 6.0], [-50.0, 6.0]])
+    assert outline_length(across, np.array([0, 4]), 20, 10) == 2 * 20 + 2 * 1  # its ends held to the sides
+
+
+def test_one_large_polygon_across_the_picture_takes_one_thread():
+    # a floor reaching far past the picture's sides: its outline there is not work
+    floor = {"camera": {"eye": [0, 2, 5], "target": [0, 0, 0]}, "width": 160, "height": 120,
+             "polygons": [{"vertices": [[-1e4, 0, -1e4], [1e4, 0, -1e4], [1e4, 0, 1e4], [-1e4, 0, 1e4]]}]}
+    assert render(parse_scene(floor), RenderOptions()).stats["threads"] == 1
+
+
+def test_the_automatic_choice_keeps_within_a_share_of_the_cores():
+    scene = parse_scene(mesh_1k(96, 80))
+    assert render(scene, RenderOptions(max_threads=1)).stats["threads"] == 1
+    assert render(scene, RenderOptions(max_threads=64)).stats["threads"] == min(64, available_cores())
+    small = parse_scene(mesh_1k(16, 12))  # many polygons a pixel: one thread, whatever the share
+    assert render(small, RenderOptions(max_threads=64)).stats["threads"] == 1
 
 
 def test_small_pictures_are_scanned_on_one_thread():

@@ -536,8 +536,8 @@ def run_batch(jobs: list[Job], options: RenderOptions, executor: Executor,
     """
     result = BatchResult()
     t0 = time.perf_counter()
-    if options.threads is None:
-        options = dataclasses.replace(options, threads=executor.threads_per_render())
+    if options.threads is None:  # the automatic choice, within the executor's share of the cores
+        options = dataclasses.replace(options, max_threads=executor.threads_per_render())
     try:
         for job, out, seconds in executor.results(jobs, options):
             if isinstance(out, Rendered):

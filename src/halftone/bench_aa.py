@@ -4,7 +4,7 @@ Usage::
 
     python -m halftone.bench aa [--width 160 --height 120]
         [--scenes few_large,cubes,interpenetrating,slivers,mesh_1k,mesh_10k,mesh_100k]
-        [--settings 0,1,2,3,exact] [--methods edge,quad]
+        [--settings 0,1,2,3,exact] [--methods edge,quad,scanline]
         [--peers zbuffer,moderngl,matplotlib] [--ref-factor 64]
         [--repeat 9] [--min-time 0.25] [--budget 1] [--timeout 10]
         [--scale-scenes cubes,interpenetrating,slivers,mesh_1k]
@@ -34,7 +34,7 @@ boundary at S = 64).  The run also measures it: the reference at S against
 the same at S/2 (the larger of the two errors, which shrink at least as
 1/S), printed as ``reference check``.
 
-**Settings.**  halftone: ``render`` with ``method`` edge and quad and
+**Settings.**  halftone: ``render`` with ``method`` edge, quad and scanline and
 ``aa`` 0, 1, 2, 3 and exact, in a worker process (a run over ``--timeout``
 seconds is stopped and reported as timed out).  Outside renderers at their
 own settings, in the same run (:mod:`halftone.bench_peers`): the numpy
@@ -633,6 +633,7 @@ def plot(rows: List[dict], out: str) -> Optional[str]:
                              squeeze=False)
     style = {"halftone-edge": ("tab:orange", "o-"),
              "halftone-quad": ("tab:red", "s-"),
+             "halftone-scanline": ("tab:brown", "P-"),
              "zbuffer": ("tab:blue", "^-"), "moderngl": ("tab:green", "D-"),
              "matplotlib": ("tab:purple", "v-")}
     floor = 1e-3   # levels: exact answers are drawn here
@@ -681,7 +682,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--scenes", default=DEFAULT_SCENES)
     ap.add_argument("--settings", default="0,1,2,3,exact",
                     help="halftone --aa settings (default 0,1,2,3,exact)")
-    ap.add_argument("--methods", default="edge,quad")
+    ap.add_argument("--methods", default="edge,quad,scanline")
     ap.add_argument("--threads", type=int, default=None,
                     help="halftone's threads (default: its automatic choice, as a user "
                          "gets it; the outside renderers use theirs)")

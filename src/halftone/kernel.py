@@ -305,18 +305,24 @@ def composite(image: np.ndarray, fragments: np.ndarray, values: Optional[np.ndar
     last row is the background's (polygon -1)."""
     if image.dtype != np.float64 or not image.flags.c_contiguous or not image.flags.writeable:
         raise ValueError("image: expected a writeable C-contiguous float64 array")
-    if image.ndim not in (2, 3):
-        raise ValueError(f"image: expected shape (h, w) or (h, w, c), got {image.shape}")
+    if image.ndim not in (2, 3) or min(image.shape) < 1 or (image.ndim == 3 and image.shape[2] > 4):
+        raise ValueError(f"image: expected shape (h, w) or (h, w, c) with c 1 to 4, got {image.shape}")
     height, width = image.shape[:2]
     channels = image.shape[2] if image.ndim == 3 else 1
-    fragments = np.ascontiguousarray(fragments, dtype=FRAGMENT_DTYPE)
     if (values is None) == (table is None):
         raise ValueError("composite: give either values or table")
+    if fragments.dtype != FRAGMENT_DTYPE:  # the fields by name, as numpy's casts would not
+        given_fragments, fragments = fragments, np.zeros(len(fragments), dtype=FRAGMENT_DTYPE)
+        for name in ("weight", "x", "y", "polygon"):
+            fragments[name] = given_fragments[name]
+    fragments = np.ascontiguousarray(fragments)
     if not len(fragments):
         return
-    given = values if values is not None else table
-    rows = _as_c(np.reshape(given, (len(given), -1)), np.float64, (channels,),
-                 "values" if values is not None else "table")
+    name = "values" if values is not None else "table"
+    given = np.asarray(values if values is not None else table)
+    if given.ndim not in (1, 2) or len(given) == 0:
+        raise ValueError(f"{name}: expected shape (n, {channels}), got {given.shape}")
+    rows = _as_c(given.reshape(len(given), -1), np.float64, (channels,), name)
     if values is not None and len(rows) != len(fragments):
         raise ValueError(f"values: expected {len(fragments)} rows, one a fragment, got {len(rows)}")
     c = ffi.new("ht_composite_input *")

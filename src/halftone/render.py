@@ -35,6 +35,7 @@ class RenderOptions:
     method: str = DEFAULT_METHOD          # the decision procedure: "quad", "edge" or "scanline"
     devices: kernel.Devices = kernel.Devices()   # the inherited-information devices in use
     threads: Optional[int] = None         # threads for the subdivision (None: automatic_threads); same picture for any number
+    max_threads: Optional[int] = None     # the most the automatic choice may take (a batch shares the cores out)
     aa: object = 0                        # anti-aliasing: 0..8 levels below pixel size, or "exact"
     mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular", "flat" (modes.py)
     falloff: Optional[str] = None         # every material's falloff: "none", "r", "r2", "sqrt"
@@ -97,12 +98,14 @@ def available_cores() -> int:
 def automatic_threads(n_polygons: int, pixels: int, aa=0, outline: Optional[float] = None) -> int:
     """Threads for one subdivision of n_polygons over a picture of ``pixels``:
     one per core, but one for small scenes (unless their ``outline``, the
-    length of their edges in pixels, is long), for small anti-aliased
-    pictures, and (without anti-aliasing) for small pictures of many polygons."""
+    length of their edges in the picture, is long and the picture has tiles
+    enough to share out), for small anti-aliased pictures, and (without
+    anti-aliasing) for small pictures of many polygons."""
     if aa in (0, "0"):
         if n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
             return 1
-        if n_polygons < THREADS_MIN_POLYGONS and (outline is None or outline < THREADS_MIN_OUTLINE):
+        long_outline = outline is not None and outline >= THREADS_MIN_OUTLINE and pixels >= THREADS_MIN_PIXELS_AA
+        if n_polygons < THREADS_MIN_POLYGONS and not long_outline:
             return 1
     elif n_polygons < THREADS_MIN_POLYGONS_AA or pixels < THREADS_MIN_PIXELS_AA:
         return 1
@@ -114,11 +117,16 @@ def scan_threads(pixels: int, threads: int) -> int:
     return threads if pixels >= SCAN_THREADS_MIN_PIXELS else 1
 
 
-def outline_length(xy: np.ndarray, offsets: np.ndarray) -> float:
-    """The summed length, in pixels, of the edges of screen polygons (xy, offsets)."""
+def outline_length(xy: np.ndarray, offsets: np.ndarray, width: int, height: int) -> float:
+    """The summed length, in pixels, of the edges of screen polygons (xy,
+    offsets) in the picture: their points held to it first, which shortens
+    what lies outside it to its border and never lengthens an edge."""
+    if not len(xy):
+        return 0.0
+    held = np.clip(xy, 0.0, (float(width), float(height)))
     following = np.arange(1, len(xy) + 1)
     following[offsets[1:] - 1] = offsets[:-1]  # each polygon's last point to its first
-    return float(np.hypot(*(xy[following] - xy).T).sum()) if len(xy) else 0.0
+    return float(np.hypot(*(held[following] - held).T).sum())
 
 
 def image_size(scene: Scene, options: RenderOptions, limits: Optional[Limits] = None) -> tuple[int, int]:
@@ -157,8 +165,10 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     else:
         outline = None  # (only where it decides, and cheap: a small scene's)
         if options.aa in (0, "0") and n_kernel < THREADS_MIN_POLYGONS:
-            outline = outline_length(screen.kernel.xy, screen.kernel.offsets)
+            outline = outline_length(screen.kernel.xy, screen.kernel.offsets, width, height)
         threads = automatic_threads(n_kernel, width * height, options.aa, outline)
+        if options.max_threads is not None:
+            threads = max(1, min(threads, options.max_threads))
     if not 1 <= threads <= 64:
         raise ValueError(f"threads must be from 1 to 64, got {threads}")
     try:
