@@ -8,7 +8,8 @@ from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
 from halftone.bench_scenes import slivers
 from halftone.render import (SCAN_THREADS_MIN_PIXELS, THREADS_MAX_POLYGONS_PER_PIXEL,
-                             THREADS_MIN_OUTLINE, THREADS_MIN_PIXELS_AA, THREADS_MIN_POLYGONS,
+                             THREADS_MIN_OUTLINE, THREADS_MIN_OUTLINE_SIDES, THREADS_MIN_PIXELS_AA,
+                             THREADS_MIN_POLYGONS,
                              THREADS_MIN_POLYGONS_AA, RenderOptions, automatic_threads,
                              available_cores, outline_length, render, scan_threads)
 from halftone.scene import parse_scene
@@ -26,8 +27,14 @@ def test_small_scenes_take_one_thread_and_big_ones_every_core():
 
 def test_few_polygons_with_long_outlines_take_threads_too():
     cores = min(64, available_cores())
-    assert automatic_threads(10, 512 * 512, outline=THREADS_MIN_OUTLINE - 1) == 1
-    assert automatic_threads(10, 512 * 512, outline=THREADS_MIN_OUTLINE) == cores
+    crowded = THREADS_MIN_OUTLINE_SIDES * 320  # edges as long as 24 sides of a 320 x 320 picture
+    assert crowded > THREADS_MIN_OUTLINE
+    assert automatic_threads(10, 320 * 320, outline=crowded - 1) == 1
+    assert automatic_threads(10, 320 * 320, outline=crowded) == cores
+    # long, but not crowded: a few large polygons on a large picture
+    assert automatic_threads(10, 1024 * 1024, outline=crowded) == 1
+    # crowded, but too short to pay: a small picture
+    assert automatic_threads(10, 96 * 72, outline=THREADS_MIN_OUTLINE - 1) == 1
     assert automatic_threads(10, 512 * 512) == 1  # no outline given: by the count alone
     # (nor on a picture of too few tiles to share out)
     assert automatic_threads(10, THREADS_MIN_PIXELS_AA - 1, outline=10 * THREADS_MIN_OUTLINE) == 1
@@ -67,7 +74,7 @@ def test_the_automatic_choice_keeps_within_a_share_of_the_cores():
     assert render(small, RenderOptions(max_threads=64)).stats["threads"] == 1
 
 
-def test_small_pictures_are_scanned_on_one_thread():
+def test_small_pictures_are_scanned_on_one_thread_and_large_ones_on_the_subdivisions():
     assert scan_threads(SCAN_THREADS_MIN_PIXELS - 1, 2) == 1
     assert scan_threads(SCAN_THREADS_MIN_PIXELS, 2) == 2
     assert scan_threads(SCAN_THREADS_MIN_PIXELS, 1) == 1

@@ -5,6 +5,7 @@ each phase hands the next a plain value and is timed for ``--stats``.
 """
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -72,18 +73,28 @@ THREADS_MIN_PIXELS_AA = 96 * 72
 #: each edge pixel is work enough (--aa exact 10-30% faster on two threads
 #: at 1 to 2.3 polygons a pixel).
 THREADS_MAX_POLYGONS_PER_PIXEL = 0.75
-#: Fewer polygons take threads too when their outlines are long: the
-#: subdivision's work is in the squares along the edges.  Measured on the
-#: benchmark's scenes at 160x120, one thread against two, the subdivision
-#: alone: outlines of 1600 and 2000 pixels (cubes, few large) 0.18-0.19
-#: against 0.23 ms, 3700 (interpenetrating) 0.34 against 0.31, 9100 (49
-#: slivers) 0.70 against 0.56; the whole render: interpenetrating 0.66-0.67
-#: against 0.69-0.71 ms, slivers 1.08 against 0.99-1.01.
+#: Fewer polygons take threads too when their outlines are long and
+#: crowded, at least this many pixels and this many times the picture's
+#: side (the square root of its pixels): the subdivision's work is in the
+#: squares along the edges, and costs most where edges run close together
+#: (long straight ones far apart the edge method takes whole, in large
+#: squares).  Measured, the subdivision alone, one thread against two:
+#: few_large and cubes (outlines 11-16 sides long) 0.17-0.41 ms against
+#: 0.23-0.44 at 160x120 to 1024x1024; interpenetrating (27-31) at 160x120
+#: 0.34 against 0.31 (the whole render 0.66-0.67 against 0.69-0.71: an
+#: outline of 3700), at 512x512 0.66 against 0.54-0.56, at 1024x1024 0.81
+#: against 0.65; slivers (66-76) 0.70 against 0.54-0.56 at 160x120 and 5.0
+#: against 3.2-3.3 at 1024x1024.
 THREADS_MIN_OUTLINE = 6000
-#: The scan shares its rows out from this many pixels.  Measured, one thread
-#: against two: 240x240 0.11 against 0.17-0.22 ms, 320x320 a tie, 512x512
-#: 0.28 against 0.24 (6 polygons) and 2.1 against 1.9 (100k), 1024x1024 0.78
-#: against 0.52 and 7.4 against 5.5-6.1.
+THREADS_MIN_OUTLINE_SIDES = 24
+#: The scan takes the subdivision's threads from this many pixels, one
+#: below.  Measured, the scan alone, one thread against two: 240x240 0.11
+#: against 0.17-0.22 ms, 320x320 a tie, 512x512 0.26-0.28 against 0.22-0.24
+#: (6 polygons) and 2.1 against 1.9 (100k), 1024x1024 0.78 against 0.52 and
+#: 7.4 against 5.5-6.1.  But where the subdivision took one thread (a scene
+#: of few polygons), the whole render of 512x512 was slower with the scan on
+#: two (few_large 2.09-2.16 against 1.90-2.08 ms: the shading then reads a
+#: map another core wrote), so the scan does not take more than it.
 SCAN_THREADS_MIN_PIXELS = 320 * 320
 
 
@@ -98,13 +109,15 @@ def available_cores() -> int:
 def automatic_threads(n_polygons: int, pixels: int, aa=0, outline: Optional[float] = None) -> int:
     """Threads for one subdivision of n_polygons over a picture of ``pixels``:
     one per core, but one for small scenes (unless their ``outline``, the
-    length of their edges in the picture, is long and the picture has tiles
-    enough to share out), for small anti-aliased pictures, and (without
-    anti-aliasing) for small pictures of many polygons."""
+    length of their edges in the picture, is long and crowded and the
+    picture has tiles enough to share out), for small anti-aliased pictures,
+    and (without anti-aliasing) for small pictures of many polygons."""
     if aa in (0, "0"):
         if n_polygons >= THREADS_MAX_POLYGONS_PER_PIXEL * pixels:
             return 1
-        long_outline = outline is not None and outline >= THREADS_MIN_OUTLINE and pixels >= THREADS_MIN_PIXELS_AA
+        long_outline = (outline is not None and outline >= THREADS_MIN_OUTLINE
+                        and outline >= THREADS_MIN_OUTLINE_SIDES * math.sqrt(pixels)
+                        and pixels >= THREADS_MIN_PIXELS_AA)
         if n_polygons < THREADS_MIN_POLYGONS and not long_outline:
             return 1
     elif n_polygons < THREADS_MIN_POLYGONS_AA or pixels < THREADS_MIN_PIXELS_AA:
@@ -180,8 +193,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times["kernel"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    kernel_ids = kernel.scan(entries, width, height, segments,
-                             threads=threads if options.threads is not None else scan_threads(width * height, threads))
+    scan_on = threads if options.threads is not None else scan_threads(width * height, threads)
+    kernel_ids = kernel.scan(entries, width, height, segments, threads=scan_on)
     times["scan"] = time.perf_counter() - t
 
     t = time.perf_counter()
