@@ -326,9 +326,9 @@ def composite(image: np.ndarray, fragments: np.ndarray, values: Optional[np.ndar
     if values is not None and len(rows) != len(fragments):
         raise ValueError(f"values: expected {len(fragments)} rows, one a fragment, got {len(rows)}")
     c = ffi.new("ht_composite_input *")
-    c.fragments = ffi.from_buffer("ht_fragment[]", fragments) if len(fragments) else ffi.NULL
+    c.fragments = ffi.from_buffer("ht_fragment[]", fragments)
     c.n_fragments = len(fragments)
-    buffer = ffi.from_buffer("double[]", rows) if len(rows) else ffi.NULL
+    buffer = ffi.from_buffer("double[]", rows)
     if values is not None:
         c.values = buffer
     else:
