@@ -514,12 +514,22 @@ enum { CLIP_ROOM = 2 * SIMPLE_MAX_VERTICES + 8 };
 /* Clip the convex outline in[0 .. m) to the half-plane where
  * side * orient(a, b, p) >= 0, into out; the new count, or -1 if it would
  * not fit (it cannot, for a convex outline: each line adds one vertex). */
+static int clip_sides(const double *in, int m, const double *d, double *out);
+
 static int clip_line(const double *in, int m, double *out,
                      double ax, double ay, double bx, double by, double side)
 {
     if (m > CLIP_ROOM) return -1;
     double d[CLIP_ROOM];  /* each vertex's side, once: every vertex is the end of two edges */
     for (int i = 0; i < m; i++) d[i] = side * orient(ax, ay, bx, by, in[2 * i], in[2 * i + 1]);
+    return clip_sides(in, m, d, out);
+}
+
+/* Clip the convex outline in[0 .. m) to where d >= 0, d[i] being vertex i's
+ * signed distance (in any linear measure) from the line; the new count, or
+ * -1 if it would not fit. */
+static int clip_sides(const double *in, int m, const double *d, double *out)
+{
     int k = 0;
     for (int i = 0; i < m; i++) {
         const int j = i + 1 < m ? i + 1 : 0;
@@ -559,13 +569,35 @@ static int clip_to_square(const double *xy, int64_t b, int64_t e, double x0, dou
     for (int i = 0; i < m && inside; i++)
         inside = out[2 * i] >= x0 && out[2 * i] <= x1 && out[2 * i + 1] >= y0 && out[2 * i + 1] <= y1;
     if (inside) return m;
-    const double square[5][2] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}, {x0, y0}};
+    /* Each side in turn, as clip_line would cut along it (bottom, right,
+     * top, left, counter-clockwise in +y), with its orientations written
+     * out: with one of a side's two coordinate differences zero, the same
+     * values, to the sign of a zero (and where a difference overflows, a
+     * number for clip_line's zero times infinity).  A side no vertex is
+     * beyond cuts nothing and is passed by (a mesh's face at a pixel's
+     * corner crosses one or two). */
+    const double w = x1 - x0, hw = y1 - y0;
+    double *from = out, *to = buf;
     for (int side = 0; side < 4 && m > 0; side++) {
-        double *from = side % 2 ? buf : out, *to = side % 2 ? out : buf;  /* ends in out */
-        m = clip_line(from, m, to, square[side][0], square[side][1],
-                      square[side + 1][0], square[side + 1][1], 1.0);
+        if (m > CLIP_ROOM) return -1;
+        double d[CLIP_ROOM];
+        int beyond = 0;
+        for (int i = 0; i < m; i++) {
+            const double x = from[2 * i], y = from[2 * i + 1];
+            d[i] = side == 0 ? w * (y - y0)
+                 : side == 1 ? -(hw * (x - x1))
+                 : side == 2 ? (x0 - x1) * (y - y1)
+                 : -((y0 - y1) * (x - x0));
+            beyond |= !(d[i] >= 0);  /* (and NaN, which clip_sides drops) */
+        }
+        if (!beyond) continue;
+        m = clip_sides(from, m, d, to);
         if (m < 0) return -1;
+        double *t = from;
+        from = to;
+        to = t;
     }
+    if (from != out) memcpy(out, from, (size_t)(m > 0 ? m : 0) * 2 * sizeof(double));
     return m;
 }
 
