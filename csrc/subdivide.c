@@ -1057,6 +1057,7 @@ int ht__check_polygons(const ht_polygons *polygons)
 typedef struct job {
     int32_t x0, y0, size, level;
     int64_t n_items, n_surround, shelved;
+    int64_t n_boxed_out;                       /* of its parent's part 2, left out (save_job) */
     item *items;
     int32_t *tag_level;
     int64_t *tag_edge;
@@ -1084,6 +1085,7 @@ typedef struct tiles {
     size_t per_thread;
     ht_display_file *final_out;
     int64_t next_job;
+    int64_t *order;                            /* the jobs, dearest first (run_tiles) */
     pthread_mutex_t lock;
 } tiles;
 
@@ -1116,7 +1118,7 @@ static int64_t frontier_reserve(int frontier)
 static size_t tiles_scratch(int64_t n, int frontier)
 {
     const size_t jobs = (size_t)1 << (2 * frontier), m = (size_t)n;
-    return jobs * sizeof(job)
+    return jobs * (sizeof(job) + sizeof(int64_t))
          + jobs * m * (sizeof(item) + sizeof(int64_t) + 2 * sizeof(int32_t) + sizeof(int8_t))
          + (size_t)frontier_reserve(frontier) * (sizeof(ht_entry) + sizeof(ht_segment)) + 64;
 }
@@ -1187,7 +1189,6 @@ static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t 
     j->y0 = y0;
     j->size = size;
     j->level = level;
-    j->n_items = p_hi - p_lo;
     j->n_surround = s_hi - s_lo;
     j->shelved = shelved;
     j->items = t->item_pool + slot;
@@ -1195,7 +1196,27 @@ static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t 
     j->tag_edge = t->edge_pool + slot;
     j->tag_inside = t->inside_pool + slot;
     j->surround = t->surround_pool + slot;
-    memcpy(j->items, s->list + p_lo, (size_t)j->n_items * sizeof(item));
+    /* Only the parent's part 2 whose boxes meet the square: the rest its
+     * visit would find disjoint by their boxes alone, first thing (and
+     * counted as tested in run_job, as they would have been).  The job is
+     * then copied, twice, and ordered by the polygons it has in fact.
+     * Without the three-part list its descendants test every polygon, and
+     * get them all. */
+    j->n_items = 0;
+    if (s->three_part_list) {
+        const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size, h = 0.5 * size - s->inset;
+        const double lo_x = cx - h - HT_SQUARE_MARGIN, hi_x = cx + h + HT_SQUARE_MARGIN;
+        const double lo_y = cy - h - HT_SQUARE_MARGIN, hi_y = cy + h + HT_SQUARE_MARGIN;
+        for (int64_t i = p_lo; i < p_hi; i++) {
+            const item *it = &s->list[i];
+            if (!(it->x_max < lo_x || it->x_min > hi_x || it->y_max < lo_y || it->y_min > hi_y))
+                j->items[j->n_items++] = *it;
+        }
+    } else {
+        memcpy(j->items, s->list + p_lo, (size_t)(p_hi - p_lo) * sizeof(item));
+        j->n_items = p_hi - p_lo;
+    }
+    j->n_boxed_out = (p_hi - p_lo) - j->n_items;
     memcpy(j->surround, s->surround + s_lo, (size_t)j->n_surround * sizeof(int32_t));
     for (int64_t i = 0; i < j->n_items; i++) {
         const int32_t k = j->items[i].k;
@@ -1241,6 +1262,9 @@ static void run_job(tiles *t, job *j, char *scratch)
     s.status = HT_OK;
     s.frontier_level = -1;
     s.tiles = NULL;
+    j->stats.classification_tests += j->n_boxed_out;  /* (save_job) */
+    j->stats.polygons_per_level[j->level] += j->n_boxed_out;
+    j->stats.saved_by_three_part_list -= j->n_boxed_out;
     visit(&s, j->level, j->x0, j->y0, j->size, 0, j->n_surround, 0, j->n_items, j->shelved);
     j->n_entries = region.n_entries;
     j->n_segments = region.n_segments;
@@ -1262,7 +1286,7 @@ static void *work(void *arg)
         const int64_t i = t->next_job++;
         pthread_mutex_unlock(&t->lock);
         if (i >= t->n_jobs) return NULL;
-        run_job(t, &t->jobs[i], w->scratch);
+        run_job(t, &t->jobs[t->order[i]], w->scratch);
     }
 }
 
@@ -1316,6 +1340,19 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     }
     if (offset > out->entries_capacity || (out->segments && offset > out->segments_capacity))
         return HT_ERR_CAPACITY;
+    /* Dearest first, by the polygons each has (then in prefix order), so
+     * that no thread is left with a large one at the end while the others
+     * wait: the tiles over a mesh's middle hold most of it.  Records are
+     * put back in prefix order below, whichever thread ran what. */
+    for (int64_t i = 0; i < t->n_jobs; i++) {
+        const int64_t cost = t->jobs[i].n_items + t->jobs[i].n_surround;
+        int64_t at = i;
+        while (at > 0 && t->jobs[t->order[at - 1]].n_items + t->jobs[t->order[at - 1]].n_surround < cost) {
+            t->order[at] = t->order[at - 1];
+            at--;
+        }
+        t->order[at] = i;
+    }
     t->next_job = 0;
     if (pthread_mutex_init(&t->lock, NULL) != 0) return HT_ERR_ARGUMENT;
     pthread_t ids[64];
@@ -1469,6 +1506,8 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     char *p = base + (size_t)threads * per;
     t.jobs = (job *)p;
     p += (size_t)t.max_jobs * sizeof(job);
+    t.order = (int64_t *)p;
+    p += (size_t)t.max_jobs * sizeof(int64_t);
     const size_t slots = (size_t)t.max_jobs * (size_t)n;
     t.edge_pool = (int64_t *)p;
     p += slots * sizeof(int64_t);
