@@ -2,7 +2,7 @@
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
-KERNEL := csrc/halftone.h csrc/internal.h csrc/classify.c csrc/subdivide.c csrc/scanline.c csrc/coverage.c csrc/scan.c csrc/closed.c csrc/project.c csrc/coplanar.c csrc/memory.c csrc/composite.c \
+KERNEL := csrc/halftone.h csrc/internal.h csrc/classify.c csrc/subdivide.c csrc/scanline.c csrc/coverage.c csrc/scan.c csrc/closed.c csrc/project.c csrc/coplanar.c csrc/memory.c csrc/composite.c csrc/shade.c \
           src/halftone/_build_kernel.py setup.py pyproject.toml
 
 # The C kernel under AddressSanitizer and UndefinedBehaviorSanitizer (and

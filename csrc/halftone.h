@@ -233,6 +233,61 @@ typedef struct ht_composite_input {
  * changed) for a fragment off the image or a polygon not in the table. */
 int ht_composite(const ht_composite_input *in, double *image);
 
+/* The shading functions' terms per polygon and light, as
+ * halftone/lighting.py's LightingModel builds them (shade.c): arrays per
+ * polygon k (n_polygons of them), per directional light j and per point
+ * light j, row-major; `channels` values a colour. */
+enum { HT_FOG_NONE = 0, HT_FOG_EXPONENTIAL = 1, HT_FOG_LINEAR = 2 };
+
+typedef struct ht_lit_model {
+    int64_t n_polygons;
+    int32_t channels;              /* 1 or 3                                      */
+    int32_t perspective;
+    double ax, bx, ay, by;         /* screen to view plane: p = ax sx + bx, ...   */
+    const double *planes;          /* [n][3] depth keys                            */
+    const double *normals;         /* [n][3] unit, view space                      */
+    const double *plane_h;         /* [n]                                          */
+    const double *color;           /* [n][channels]                                */
+    const double *m_color;         /* [n][channels], or NULL: `color`              */
+    const double *K, *M, *C, *u, *W, *w;  /* [n] each                             */
+    const int8_t *falloff;         /* [n] 0 none, 1 r, 2 r2, 3 sqrt                */
+    const int8_t *highlight;       /* [n] 0 paper, 1 phong, 2 blinn                */
+    const double *dir_L, *dir_S;   /* [n][channels]; dir_S NULL unless specular    */
+    int32_t n_directional, n_point;
+    const double *to_light;        /* [n_directional][3] unit                      */
+    const double *dir_weight;      /* [n_directional][channels]                    */
+    const double *dir_cos;         /* [n][n_directional]                           */
+    const double *light_position;  /* [n_point][3] view space                      */
+    const double *point_weight;    /* [n_point][channels]                          */
+    const double *numerators;      /* [n][n_point] |h - n . L|                     */
+    const double *signed_numerators; /* [n][n_point] n . L - h                     */
+    int32_t specular;              /* some polygon has a highlight (W > 0)         */
+    int32_t view_dependent;        /* some highlight needs the view vector         */
+    int32_t fog;                   /* HT_FOG_*                                     */
+    double fog_start, fog_end;
+    const double *fog_density;     /* [channels] (exponential)                     */
+    const double *fog_color;       /* [channels]                                   */
+    const uint8_t *varies;         /* [n + 1] evaluated per pixel; last (the background) 0 */
+    const double *table;           /* [n + 1][channels] the value where it does not vary */
+} ht_lit_model;
+
+/* What was evaluated: added to, per evaluated pixel, as lighting.py counts. */
+typedef struct ht_lit_counts {
+    int64_t cos_theta_per_pixel, falloff_per_pixel, power_u, power_w;
+    int64_t view_vector_per_pixel, fog_per_pixel;
+    int64_t evaluated;             /* pixels whose polygon's shading varies        */
+    int64_t clamped;               /* pixels with a channel outside [0, 1]         */
+} ht_lit_counts;
+
+/* out[i][channels] = the value of polygon ids[i] (-1: the background) at the
+ * centre of flat pixel pixels[i] (or, pixels NULL, first + i) of a picture
+ * `width` wide, clipped to [0, 1]: its row of the table, or where its
+ * shading varies, the shading functions there; on `threads` threads (1 ..
+ * 64; the same values for any number).  Adds to *counts.  HT_ERR_ARGUMENT
+ * (and nothing written) for a polygon out of the model or a negative pixel. */
+int ht_shade_lit(const ht_lit_model *model, const int32_t *ids, const int64_t *pixels, int64_t first,
+                 int64_t n, int32_t width, int32_t threads, double *out, ht_lit_counts *counts);
+
 /* World polygons, for finding the back faces of closed surfaces (closed.c). */
 typedef struct ht_back_faces_input {
     int64_t n_polygons;

@@ -101,7 +101,7 @@ def composite(model, image: np.ndarray, entries: np.ndarray, layers: LayerTable,
         for d in range(int(depth.max())):
             live = np.flatnonzero(depth > d)
             poly = layers.polygons[start[live] + d]
-            values = model.values(pix[live], poly, width)
+            values, _ = model.values(pix[live], poly, width)
             alpha = opacity[poly]
             acc[live] += (remaining[live] * alpha)[:, None] * values
             remaining[live] *= 1.0 - alpha

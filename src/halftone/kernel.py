@@ -340,6 +340,107 @@ def composite(image: np.ndarray, fragments: np.ndarray, values: Optional[np.ndar
     _check("ht_composite", status)
 
 
+#: ht_lit_counts' fields, as lighting.py's counts name them (and two more).
+LIT_COUNT_FIELDS = ("cos_theta_per_pixel", "falloff_per_pixel", "power_u", "power_w",
+                    "view_vector_per_pixel", "fog_per_pixel", "evaluated", "clamped")
+FOG_CODES = {None: lib.HT_FOG_NONE, "exponential": lib.HT_FOG_EXPONENTIAL, "linear": lib.HT_FOG_LINEAR}
+
+
+class LitModel:
+    """An ``ht_lit_model`` over numpy arrays (csrc/shade.c), holding them alive.
+
+    The arguments are lighting.LightingModel's terms, by the struct's field
+    names: per polygon (n rows), per light, and the picture's ``channels``."""
+
+    _PER_POLYGON = {"planes": (3,), "normals": (3,), "plane_h": (), "K": (), "M": (), "C": (),
+                    "u": (), "W": (), "w": ()}
+
+    def __init__(self, *, channels: int, perspective: bool, view_plane, fog: Optional[str],
+                 fog_start: float = 0.0, fog_end: float = 0.0, specular: bool, view_dependent: bool,
+                 **arrays):
+        n = len(arrays["plane_h"])
+        ch = int(channels)
+        if ch not in (1, 3):
+            raise ValueError(f"channels: expected 1 or 3, got {ch}")
+        keep = {}
+
+        def put(name, dtype, tail, rows, optional=False):
+            value = arrays.get(name)
+            if value is None:
+                if not optional:
+                    raise ValueError(f"lit model: {name} missing")
+                return ffi.NULL
+            a = _as_c(np.asarray(value).reshape((rows,) + tail), dtype, tail, name)
+            keep[name] = a
+            ctype = {np.float64: "double[]", np.int8: "int8_t[]", np.uint8: "uint8_t[]"}[dtype]
+            return ffi.from_buffer(ctype, a)
+
+        nd = len(arrays.get("to_light", ()))
+        npt = len(arrays.get("light_position", ()))
+        m = ffi.new("ht_lit_model *")
+        m.n_polygons, m.channels, m.perspective = n, ch, int(bool(perspective))
+        m.ax, m.bx, m.ay, m.by = (float(v) for v in view_plane)
+        for name, tail in self._PER_POLYGON.items():
+            setattr(m, name, put(name, np.float64, tail, n))
+        m.color = put("color", np.float64, (ch,), n)
+        m.m_color = put("m_color", np.float64, (ch,), n, optional=True)
+        m.falloff = put("falloff", np.int8, (), n)
+        m.highlight = put("highlight", np.int8, (), n)
+        m.dir_L = put("dir_L", np.float64, (ch,), n)
+        m.dir_S = put("dir_S", np.float64, (ch,), n, optional=not specular)
+        m.n_directional, m.n_point = nd, npt
+        if nd:
+            m.to_light = put("to_light", np.float64, (3,), nd)
+            m.dir_weight = put("dir_weight", np.float64, (ch,), nd)
+            m.dir_cos = put("dir_cos", np.float64, (nd,), n)
+        if npt:
+            m.light_position = put("light_position", np.float64, (3,), npt)
+            m.point_weight = put("point_weight", np.float64, (ch,), npt)
+            m.numerators = put("numerators", np.float64, (npt,), n)
+            m.signed_numerators = put("signed_numerators", np.float64, (npt,), n)
+        m.specular, m.view_dependent = int(bool(specular)), int(bool(view_dependent))
+        if fog not in FOG_CODES:
+            raise ValueError(f"fog: expected one of {sorted(k for k in FOG_CODES if k)} or None, got {fog!r}")
+        m.fog = FOG_CODES[fog]
+        m.fog_start, m.fog_end = float(fog_start), float(fog_end)
+        if fog is not None:
+            m.fog_color = put("fog_color", np.float64, (), ch)
+            m.fog_density = put("fog_density", np.float64, (), ch, optional=fog == "linear")
+        m.varies = put("varies", np.uint8, (), n + 1)
+        m.table = put("table", np.float64, (ch,), n + 1)
+        self.struct, self.arrays, self.channels, self.n_polygons = m, keep, ch, n
+
+
+def shade_lit(model: LitModel, ids: np.ndarray, width: int, pixels: Optional[np.ndarray] = None,
+              first: int = 0, out: Optional[np.ndarray] = None, threads: int = 1) -> tuple:
+    """(values, counts): each value (len(ids), channels) that of polygon ids[i]
+    (-1: background) at the centre of flat pixel pixels[i] (or first + i) of a
+    picture ``width`` wide, clipped to [0, 1], on ``threads`` threads (the
+    same values on any number; csrc/shade.c); counts, a dict of
+    LIT_COUNT_FIELDS.  ``out``, if given, is written (float64, C-contiguous,
+    len(ids) x channels values)."""
+    ids = np.ascontiguousarray(np.asarray(ids).ravel(), dtype=np.int32)
+    n = len(ids)
+    if pixels is not None:
+        pixels = np.ascontiguousarray(np.asarray(pixels).ravel(), dtype=np.int64)
+        if len(pixels) != n:
+            raise ValueError(f"pixels: expected {n}, one a polygon number, got {len(pixels)}")
+    if out is None:
+        out = np.empty((n, model.channels))
+    elif (out.dtype != np.float64 or not out.flags.c_contiguous or not out.flags.writeable
+          or out.size != n * model.channels):
+        raise ValueError(f"out: expected a writeable C-contiguous float64 array of {n * model.channels} values")
+    counts = ffi.new("ht_lit_counts *")
+    status = lib.ht_shade_lit(model.struct, ffi.from_buffer("int32_t[]", ids),
+                              ffi.from_buffer("int64_t[]", pixels) if pixels is not None else ffi.NULL,
+                              int(first), n, int(width), max(1, min(int(threads), 64)),
+                              ffi.from_buffer("double[]", out) if n else ffi.NULL, counts)
+    if status == lib.HT_ERR_ARGUMENT:
+        raise ValueError("shade_lit: a polygon number out of the model, a negative pixel or a bad model")
+    _check("ht_shade_lit", status)
+    return out, {name: int(getattr(counts, name)) for name in LIT_COUNT_FIELDS}
+
+
 RELATIONS = {lib.HT_DISJOINT: "disjoint", lib.HT_INTERSECTING: "intersecting",
              lib.HT_SURROUNDING: "surrounding"}
 

@@ -32,9 +32,11 @@ phong and blinn highlights), the fog.  ``counts`` records each.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
+from halftone import kernel
 from halftone.camera import ScreenPolygons
 from halftone.materials import FALLOFFS, HIGHLIGHTS, MaterialTable, distinct
 from halftone.scene import Scene
@@ -131,6 +133,8 @@ class LightingModel:
     specular: bool                 # some polygon has a highlight
     view_dependent: bool           # some highlight needs the view vector per pixel
     counts: dict = field(default_factory=lambda: dict.fromkeys(COUNT_KEYS, 0))
+    evaluated_pixels: int = 0      # by the shading functions (values), not from the table
+    _kernel: Optional[kernel.LitModel] = None
 
     # --- Building ---------------------------------------------------------------
 
@@ -345,15 +349,48 @@ class LightingModel:
             s = T * s + (1.0 - T) * self.fog_color
         return s
 
-    def values(self, pix: np.ndarray, poly: np.ndarray, width: int) -> np.ndarray:
-        """Each pixel's value on its polygon (-1: background), clamped to 0..1: the
-        table where the polygon's shading is constant, else evaluated."""
-        out = self.table[poly]
-        sel = np.flatnonzero(self.varies[poly])
-        if len(sel):
-            out[sel] = self.evaluate(pix[sel], poly[sel], width)
-        np.clip(out, 0.0, 1.0, out=out)
-        return out
+    def values(self, pix: Optional[np.ndarray], poly: np.ndarray, width: int,
+               out: Optional[np.ndarray] = None, threads: int = 1) -> tuple:
+        """(values, clamped): each pixel's value on its polygon (-1: background),
+        clamped to 0..1, and how many pixels were: the table where the
+        polygon's shading is constant, else the shading functions at the pixel
+        centre (csrc/shade.c, which computes what ``evaluate`` does, one pixel
+        at a time).  ``pix``: flat pixel indices, or None for 0, 1, 2, ... (a
+        whole picture's map, ``poly``, in raster order), written into ``out``
+        if given; on ``threads`` threads (the same values on any number)."""
+        values, counts = kernel.shade_lit(self.kernel_model(), poly, width, pixels=pix, out=out,
+                                          threads=threads)
+        for name in COUNT_KEYS:
+            if name in counts:
+                self.counts[name] += counts[name]
+        self.evaluated_pixels += counts["evaluated"]
+        return values, counts["clamped"]
+
+    def kernel_model(self) -> kernel.LitModel:
+        """The model in the C kernel's layout (built once)."""
+        if self._kernel is None:
+            view = self.view
+            fog = self.fog
+            self._kernel = kernel.LitModel(
+                channels=self.channels, perspective=self.perspective,
+                view_plane=(view.ax, view.bx, view.ay, view.by),
+                fog=None if fog is None else fog.model,
+                fog_start=fog.start if fog is not None else 0.0,
+                fog_end=fog.end if fog is not None and fog.model == "linear" else 0.0,
+                specular=self.specular, view_dependent=self.view_dependent,
+                planes=self.planes, normals=self.normals, plane_h=self.plane_h,
+                color=self.color, m_color=self.m_color, K=self.K, M=self.M, C=self.C,
+                u=self.u, W=self.W, w=self.w, falloff=self.falloff, highlight=self.highlight,
+                dir_L=self.dir_L, dir_S=self.dir_S,
+                to_light=np.array([d for d, _ in self.directional]).reshape(-1, 3),
+                dir_weight=np.array([w for _, w in self.directional]).reshape(-1, self.channels),
+                dir_cos=self.dir_cos,
+                light_position=np.array([p for p, _ in self.point_lights]).reshape(-1, 3),
+                point_weight=np.array([w for _, w in self.point_lights]).reshape(-1, self.channels),
+                numerators=self.numerators, signed_numerators=self.signed_numerators,
+                fog_color=self.fog_color, fog_density=self.fog_density,
+                varies=self.varies, table=self.table)
+        return self._kernel
 
     def _power_w(self, cos, poly, where):
         self.counts["power_w"] += int(np.count_nonzero(where))

@@ -96,6 +96,13 @@ THREADS_MIN_OUTLINE_SIDES = 24
 #: two (few_large 2.09-2.16 against 1.90-2.08 ms: the shading then reads a
 #: map another core wrote), so the scan does not take more than it.
 SCAN_THREADS_MIN_PIXELS = 320 * 320
+#: The lit modes' shading takes every core from this many pixels (or
+#: anti-aliased fragments), one below: its work is a pixel's, whatever the
+#: scene's polygons.  Measured, the shading alone, one thread against two:
+#: 160x120 cubes 0.15 against 0.17 ms, meshes 0.31 against 0.21,
+#: extensions (three lights, fog) 1.18 against 0.65; 512x384 1.6 against
+#: 1.0, 3.2 against 1.8 and 12.2 against 6.3.
+SHADE_THREADS_MIN_PIXELS = 128 * 128
 
 
 def available_cores() -> int:
@@ -128,6 +135,18 @@ def automatic_threads(n_polygons: int, pixels: int, aa=0, outline: Optional[floa
 def scan_threads(pixels: int, threads: int) -> int:
     """Threads for scanning a picture of ``pixels`` after a subdivision on ``threads``: one for small pictures."""
     return threads if pixels >= SCAN_THREADS_MIN_PIXELS else 1
+
+
+def shade_threads(pixels: int, options: "RenderOptions") -> int:
+    """Threads for shading ``pixels`` pixels (or fragments) in a lit mode:
+    the render's own, if it names them; else every core (up to the batch's
+    share) from SHADE_THREADS_MIN_PIXELS, one below."""
+    if options.threads is not None:
+        return options.threads
+    if pixels < SHADE_THREADS_MIN_PIXELS:
+        return 1
+    cores = min(64, available_cores())
+    return max(1, min(cores, options.max_threads)) if options.max_threads is not None else cores
 
 
 def outline_length(xy: np.ndarray, offsets: np.ndarray, width: int, height: int) -> float:
@@ -201,7 +220,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     shading_stats = {}
     image = shade(scene, screen, kernel_ids, mode=options.mode, falloff=options.falloff,
                   highlight=options.highlight, stats=shading_stats,
-                  entries=entries if layers is not None else None, layers=layers)
+                  entries=entries if layers is not None else None, layers=layers,
+                  threads=shade_threads(width * height, options))
     if len(fragments):
         table = polygon_values(scene, screen, options.mode)  # flat: no value a fragment to make
         if table is not None:
@@ -209,7 +229,8 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         else:
             values = point_values(scene, screen, fragment_pixels(fragments, width), fragments["polygon"],
                                   width, mode=options.mode, falloff=options.falloff,
-                                  highlight=options.highlight)
+                                  highlight=options.highlight,
+                                  threads=shade_threads(len(fragments), options))
             composite(image, fragments, values)
     # Kernel polygon numbers back to the scene's indices, for the map and the
     # display file: the same numbers when every polygon went to the kernel

@@ -1,16 +1,17 @@
 """Shading: the display file's picture under the scene's display mode.
 
 The paper's scanner puts each polygon's shading function into effect along
-the scan line from each display-file point until the next.  Here the scan
-goes down the picture in bands of rows; in each band every pixel first takes
-its polygon's once-per-polygon value from a table (the value of every
-polygon whose shading does not vary over it, and the background), and then
-the pixels of polygons whose shading does vary (a point light's distance and
-angle, a view-dependent highlight, fog) are evaluated per pixel centre, and
-only those.  The formulas are in ``lighting.py``; ``lines`` mode (Figure 5a)
-is ``lines.py`` and computes no lighting at all.  A gray picture is shaded in
-one channel.  Values leave the display's range 0..1 only through the
-materials' constants; they are clamped, and counted for ``--stats``.
+the scan line from each display-file point until the next.  Here the map the
+scan made is read in raster order (csrc/shade.c): every pixel takes its
+polygon's once-per-polygon value from a table (the value of every polygon
+whose shading does not vary over it, and the background), and the pixels of
+polygons whose shading does vary (a point light's distance and angle, a
+view-dependent highlight, fog) are evaluated at their centres, and only
+those.  The formulas, and the terms built once per polygon, are in
+``lighting.py``; ``lines`` mode (Figure 5a) is ``lines.py`` and computes no
+lighting at all.  A gray picture is shaded in one channel.  Values leave the
+display's range 0..1 only through the materials' constants; they are
+clamped, and counted for ``--stats``.
 """
 from __future__ import annotations
 
@@ -24,10 +25,6 @@ from halftone.lighting import LightingModel, to_channels
 from halftone.lines import line_points
 from halftone.overlay import Canvas, draw
 from halftone.scene import Scene
-
-#: Pixels per band of rows: the band's temporaries stay small and are reused.
-BAND_PIXELS = 1 << 14
-
 
 def resolve_mode(scene: Scene, mode: Optional[str] = None) -> str:
     """The display mode: as asked, else the scene's, else gray or color by its colours."""
@@ -51,14 +48,15 @@ def picture_channels(scene: Scene, mode: str) -> int:
 def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
           mode: Optional[str] = None, falloff: Optional[str] = None, highlight: Optional[str] = None,
           stats: Optional[dict] = None, entries: Optional[np.ndarray] = None,
-          layers: Optional[LayerTable] = None) -> np.ndarray:
+          layers: Optional[LayerTable] = None, threads: int = 1) -> np.ndarray:
     """The picture in [0, 1]: (height, width) when gray, else (height, width, 3).
 
     ``kernel_ids`` is the scanned map of screen polygon numbers (-1: background).
     ``mode``, ``falloff`` and ``highlight`` override the scene's; what was
     evaluated goes into ``stats`` (a dict) if given.  Translucent polygons
     need the display file's square records ``entries`` (kernel numbers) and
-    their ``layers`` (composite.py).
+    their ``layers`` (composite.py).  The lit modes evaluate their pixels on
+    ``threads`` threads (the same picture on any number).
     """
     mode = resolve_mode(scene, mode)
     channels = picture_channels(scene, mode)
@@ -69,7 +67,8 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
     elif mode == "flat":
         image = _flat(scene, screen, kernel_ids, channels, info)
     else:
-        image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers)
+        image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers,
+                     threads)
     if scene.overlay:
         info["overlay"] = _overlay(scene, screen, kernel_ids, image, channels, mode)
     if stats is not None:
@@ -107,7 +106,8 @@ def opaque_polygons(scene: Scene, mode: Optional[str] = None) -> Optional[np.nda
     return None if see_through is None else ~see_through
 
 
-def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers) -> np.ndarray:
+def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers,
+         threads=1) -> np.ndarray:
     height, width = kernel_ids.shape
     model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
     if layers is None and translucent(model.opacity) is not None:
@@ -115,25 +115,11 @@ def _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, en
             f"{scene.source}: translucent polygons (opacity < 1) need the kernel's layer table "
             "(kernel.subdivide(translucent=...)), which this build of the kernel does not provide yet")
     image = np.empty((height * width, channels))
-    band_rows = max(1, BAND_PIXELS // width)
-    any_varies = bool(model.varies.any())
-    runs = per_pixel = clamped = 0
-    for r0 in range(0, height, band_rows):
-        r1 = min(height, r0 + band_rows)
-        rows = kernel_ids[r0:r1]
-        ids = rows.ravel().astype(np.intp)  # take() is twice as fast with native indices
-        out = image[r0 * width:r1 * width]
-        runs += (r1 - r0) + int(np.count_nonzero(rows[:, 1:] != rows[:, :-1]))
-        np.take(model.table, ids, axis=0, out=out)     # -1, the background, is the table's last row
-        if any_varies:
-            sel = np.flatnonzero(model.varies[ids])
-            if len(sel):
-                per_pixel += len(sel)
-                out[sel] = model.evaluate(sel + r0 * width, ids[sel], width)
-        outside = (out < 0.0) | (out > 1.0)
-        if outside.any():
-            clamped += int(np.count_nonzero(outside.any(axis=1)))
-            np.clip(out, 0.0, 1.0, out=out)
+    # Every pixel in raster order, in C: its polygon's row of the table, or
+    # where its shading varies the functions at its centre (shade.c).
+    _, clamped = model.values(None, kernel_ids, width, out=image, threads=threads)
+    per_pixel = model.evaluated_pixels
+    runs = height + int(np.count_nonzero(kernel_ids[:, 1:] != kernel_ids[:, :-1]))
     if layers is not None:
         info["translucent"] = composite(model, image, entries, layers, width)
         outside = (image < 0.0) | (image > 1.0)
@@ -209,10 +195,11 @@ def polygon_values(scene: Scene, screen: ScreenPolygons, mode: Optional[str] = N
 
 def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polygons: np.ndarray,
                  width: int, *, mode: Optional[str] = None, falloff: Optional[str] = None,
-                 highlight: Optional[str] = None) -> np.ndarray:
+                 highlight: Optional[str] = None, threads: int = 1) -> np.ndarray:
     """Value (n, channels) of screen polygon polygons[i] (-1: background) at the
     centre of flat pixel index pixels[i], by the same shading functions as shade():
-    what an anti-aliased pixel's fragments are weighted by."""
+    what an anti-aliased pixel's fragments are weighted by (on ``threads``
+    threads: the same values on any number)."""
     mode = resolve_mode(scene, mode)
     channels = picture_channels(scene, mode)
     if mode == "flat":  # (take() with native indices: four times as fast as indexing with int32)
@@ -220,5 +207,5 @@ def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polyg
     if mode == "lines":
         raise ValueError("lines mode draws the display file's points; it has nothing to anti-alias")
     model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
-    return model.values(pixels, polygons, width)
+    return model.values(pixels, polygons, width, threads=threads)[0]
 
