@@ -9,7 +9,8 @@
  * ht_classify and ht_winding with any polygon number, and
  * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra, and
  * ht_project on them from any camera, and ht_share_coplanar_planes on their
- * planes, and ht_composite on made-up fragments.  The kernel must return
+ * planes, and ht_composite on made-up fragments, and ht_shade_lit on a
+ * made-up lighting model.  The kernel must return
  * a status, never crash, hang or read out of bounds (every buffer is a
  * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
  * and an HT_OK display file must scan to ids in -1 .. n_polygons - 1.
@@ -261,6 +262,114 @@ static void composite_made_up(reader *r)
     free(table);
     free(values);
     free(fragments);
+}
+
+/* ht_shade_lit on a made-up model: any numbers in every term (NaN,
+ * infinities, zero distances, exponents of any size, negative or huge
+ * polygon numbers and pixels), any lights, fog and thread count.  A refused
+ * call must write nothing; an accepted one gives every value in [0, 1] or
+ * NaN, the same on one thread as on several. */
+static long long shade_outcomes[2];  /* refused, accepted: reported at the end */
+
+static void shade_made_up(reader *r)
+{
+    enum { MAX_N = 6, MAX_LIGHTS = 3, MAX_PIXELS = 64 };
+    const int32_t n = (int32_t)(take(r, 1) % (MAX_N + 1));
+    /* (bytes run out as zeros: zeros make a valid call) */
+    const int32_t ch = take(r, 1) % 8 == 7 ? (int32_t)(take(r, 1) % 5) : (take(r, 1) % 2 ? 1 : 3);
+    const int32_t nd = (int32_t)(take(r, 1) % (MAX_LIGHTS + 1)), np = (int32_t)(take(r, 1) % (MAX_LIGHTS + 1));
+    const int64_t count = (int64_t)(take(r, 1) % MAX_PIXELS);
+    const int32_t width = take(r, 1) % 16 == 15 ? -(int32_t)(take(r, 1) % 2) : 1 + (int32_t)(take(r, 1) % 40);
+    const int32_t threads = take(r, 1) % 16 == 15 ? (take(r, 1) % 2 ? 0 : 65) : 1 + (int32_t)(take(r, 1) % 4);
+    const int hostile = (int)(take(r, 1) % 2);
+    const size_t c = ch > 0 ? (size_t)ch : 1;
+    enum { N_DOUBLES = 320 };
+    double *doubles = xmalloc(N_DOUBLES * sizeof *doubles);
+    for (size_t i = 0; i < N_DOUBLES; i++) doubles[i] = take_double(r, 4, hostile && take(r, 1) % 4 == 0);
+    size_t at = 0;
+#define TAKE_DOUBLES(k) (at += (k), doubles + at - (k))
+    int8_t codes[2][MAX_N];
+    uint8_t varies[MAX_N + 1];
+    for (int32_t k = 0; k < n; k++) {
+        codes[0][k] = (int8_t)(take(r, 1) % 5);  /* 4: out of range, read as "sqrt" */
+        codes[1][k] = (int8_t)(take(r, 1) % 4);
+        varies[k] = (uint8_t)(take(r, 1) % 2);
+    }
+    varies[n] = take(r, 1) % 16 == 15;  /* the background never varies: refused */
+    ht_lit_model m;
+    memset(&m, 0, sizeof m);
+    m.n_polygons = take(r, 1) % 16 == 15 ? -1 : n;
+    m.channels = ch;
+    m.perspective = (int32_t)(take(r, 1) % 2);
+    m.ax = doubles[0], m.bx = doubles[1], m.ay = doubles[2], m.by = doubles[3];
+    at = 4;
+    m.planes = TAKE_DOUBLES(3 * MAX_N);
+    m.normals = TAKE_DOUBLES(3 * MAX_N);
+    m.plane_h = TAKE_DOUBLES(MAX_N);
+    m.color = TAKE_DOUBLES(3 * MAX_N);
+    m.m_color = take(r, 1) % 2 ? TAKE_DOUBLES(3 * MAX_N) : NULL;
+    m.K = TAKE_DOUBLES(MAX_N), m.M = TAKE_DOUBLES(MAX_N), m.C = TAKE_DOUBLES(MAX_N);
+    m.u = TAKE_DOUBLES(MAX_N), m.W = TAKE_DOUBLES(MAX_N), m.w = TAKE_DOUBLES(MAX_N);
+    m.falloff = codes[0];
+    m.highlight = codes[1];
+    m.dir_L = TAKE_DOUBLES(3 * MAX_N);
+    m.specular = (int32_t)(take(r, 1) % 2);
+    m.dir_S = m.specular || take(r, 1) % 2 ? TAKE_DOUBLES(3 * MAX_N) : NULL;
+    m.view_dependent = (int32_t)(take(r, 1) % 2);
+    m.n_directional = nd;
+    m.n_point = np;
+    m.to_light = TAKE_DOUBLES(3 * MAX_LIGHTS);
+    m.dir_weight = TAKE_DOUBLES(3 * MAX_LIGHTS);
+    m.dir_cos = TAKE_DOUBLES(MAX_N * MAX_LIGHTS);
+    m.light_position = TAKE_DOUBLES(3 * MAX_LIGHTS);
+    m.point_weight = TAKE_DOUBLES(3 * MAX_LIGHTS);
+    m.numerators = TAKE_DOUBLES(MAX_N * MAX_LIGHTS);
+    m.signed_numerators = TAKE_DOUBLES(MAX_N * MAX_LIGHTS);
+    m.fog = (int32_t)(take(r, 1) % 4);  /* 3: out of range */
+    m.fog_start = doubles[at++], m.fog_end = doubles[at++];
+    m.fog_density = TAKE_DOUBLES(3);
+    m.fog_color = TAKE_DOUBLES(3);
+    m.varies = varies;
+    m.table = TAKE_DOUBLES(3 * (MAX_N + 1));
+#undef TAKE_DOUBLES
+    if (at > N_DOUBLES) fail("shade_made_up: more doubles taken than drawn");
+    int32_t *ids = xmalloc((size_t)count * sizeof *ids);
+    int64_t *pixels = xmalloc((size_t)count * sizeof *pixels);
+    for (int64_t i = 0; i < count; i++) {
+        ids[i] = (int32_t)(take(r, 1) % (uint32_t)(n + 1)) - 1;
+        pixels[i] = (int64_t)(take(r, 2) % 4000);
+    }
+    if (count > 0 && take(r, 1) % 8 == 7) {  /* one out of range */
+        const int64_t i = (int64_t)(take(r, 1) % (uint64_t)count);
+        if (take(r, 1) % 2) ids[i] = take(r, 1) % 2 ? n : -2;
+        else pixels[i] = -1;
+    }
+    const int use_pixels = (int)(take(r, 1) % 2);
+    const int64_t first = take(r, 1) % 16 == 15 ? INT64_MAX - 5 : (int64_t)(take(r, 2) % 5000);
+    double *out = xmalloc((size_t)count * c * sizeof *out), *again = xmalloc((size_t)count * c * sizeof *out);
+    for (size_t i = 0; i < (size_t)count * c; i++) out[i] = again[i] = 7.0;
+    ht_lit_counts counts, counts_again;
+    memset(&counts, 0, sizeof counts);
+    memset(&counts_again, 0, sizeof counts_again);
+    const int status = ht_shade_lit(&m, ids, use_pixels ? pixels : NULL, first, count, width, threads, out, &counts);
+    if (status != HT_OK && status != HT_ERR_ARGUMENT) fail("ht_shade_lit: unexpected status");
+    shade_outcomes[status == HT_OK]++;
+    if (status == HT_OK) {
+        for (size_t i = 0; i < (size_t)count * c; i++)
+            if (!(isnan(out[i]) || (out[i] >= 0 && out[i] <= 1))) fail("ht_shade_lit: a value out of [0, 1]");
+        if (ht_shade_lit(&m, ids, use_pixels ? pixels : NULL, first, count, width, 1, again, &counts_again) != HT_OK
+            || memcmp(out, again, (size_t)count * c * sizeof *out) != 0
+            || memcmp(&counts, &counts_again, sizeof counts) != 0)
+            fail("ht_shade_lit: another answer on one thread");
+    } else {
+        for (size_t i = 0; i < (size_t)count * c; i++)
+            if (memcmp(&out[i], &(double){7.0}, sizeof(double)) != 0) fail("ht_shade_lit: refused, but wrote");
+    }
+    free(again);
+    free(out);
+    free(pixels);
+    free(ids);
+    free(doubles);
 }
 
 /* ht_hidden_back_faces on the polygons lifted to 3-D (offsets as they are,
@@ -635,6 +744,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     share_planes(xy, offsets, n, nv, planes, options.width, options.height);
     scan_made_up(&r);
     composite_made_up(&r);
+    reader again = {data, size, 0};  /* the input read afresh: the calls above used most of it */
+    shade_made_up(&again);
     free(planes);
     free(xy);
     free(offsets);
@@ -690,7 +801,8 @@ int main(int argc, char **argv)
     }
     printf("fuzz_kernel: %lld executions (seed %llu), no crash, no sanitizer report; ht_subdivide:", done, seed);
     for (int i = 0; i <= HT_ERR_TILING; i++) printf(" %s %lld%s", i == HT_OK ? "ok" : ht_strerror(i), statuses[i],
-                                                   i < HT_ERR_TILING ? "," : "\n");
+                                                   i < HT_ERR_TILING ? "," : ";");
+    printf(" ht_shade_lit: ok %lld, refused %lld\n", shade_outcomes[1], shade_outcomes[0]);
     return 0;
 }
 #endif
