@@ -266,73 +266,73 @@ static void composite_made_up(reader *r)
 
 /* ht_shade_lit on a made-up model: any numbers in every term (NaN,
  * infinities, zero distances, exponents of any size, negative or huge
- * polygon numbers and pixels), any lights, fog and thread count.  A refused
- * call must write nothing; an accepted one gives every value in [0, 1] or
- * NaN, the same on one thread as on several. */
+ * polygon numbers and pixels), any lights, fog and thread count, every
+ * array a malloc of exactly its documented size.  A refused call must
+ * write nothing; an accepted one gives every value in [0, 1] or NaN, the
+ * same on one thread as on several (sometimes thousands of pixels, so
+ * that the threads share them out). */
 static long long shade_outcomes[2];  /* refused, accepted: reported at the end */
+
+/* count doubles drawn from r, in a buffer of exactly that size */
+static double *drawn_doubles(reader *r, size_t count, int hostile)
+{
+    double *d = xmalloc(count * sizeof *d);
+    for (size_t i = 0; i < count; i++) d[i] = take_double(r, 4, hostile && take(r, 1) % 4 == 0);
+    return d;
+}
 
 static void shade_made_up(reader *r)
 {
-    enum { MAX_N = 6, MAX_LIGHTS = 3, MAX_PIXELS = 64 };
-    const int32_t n = (int32_t)(take(r, 1) % (MAX_N + 1));
+    enum { MAX_N = 6, MAX_LIGHTS = 3, MAX_PIXELS = 64, MANY_PIXELS = 9000 };
     /* (bytes run out as zeros: zeros make a valid call) */
+    const int32_t n = (int32_t)(take(r, 1) % (MAX_N + 1));
     const int32_t ch = take(r, 1) % 8 == 7 ? (int32_t)(take(r, 1) % 5) : (take(r, 1) % 2 ? 1 : 3);
     const int32_t nd = (int32_t)(take(r, 1) % (MAX_LIGHTS + 1)), np = (int32_t)(take(r, 1) % (MAX_LIGHTS + 1));
-    const int64_t count = (int64_t)(take(r, 1) % MAX_PIXELS);
+    const int64_t count = take(r, 1) % 8 == 7 ? (int64_t)(take(r, 2) % MANY_PIXELS) : (int64_t)(take(r, 1) % MAX_PIXELS);
     const int32_t width = take(r, 1) % 16 == 15 ? -(int32_t)(take(r, 1) % 2) : 1 + (int32_t)(take(r, 1) % 40);
     const int32_t threads = take(r, 1) % 16 == 15 ? (take(r, 1) % 2 ? 0 : 65) : 1 + (int32_t)(take(r, 1) % 4);
     const int hostile = (int)(take(r, 1) % 2);
-    const size_t c = ch > 0 ? (size_t)ch : 1;
-    enum { N_DOUBLES = 320 };
-    double *doubles = xmalloc(N_DOUBLES * sizeof *doubles);
-    for (size_t i = 0; i < N_DOUBLES; i++) doubles[i] = take_double(r, 4, hostile && take(r, 1) % 4 == 0);
-    size_t at = 0;
-#define TAKE_DOUBLES(k) (at += (k), doubles + at - (k))
-    int8_t codes[2][MAX_N];
-    uint8_t varies[MAX_N + 1];
+    const size_t c = ch > 0 ? (size_t)ch : 1, un = (size_t)n;
+    int8_t *falloff = xmalloc(un), *highlight = xmalloc(un);
+    uint8_t *varies = xmalloc(un + 1);
     for (int32_t k = 0; k < n; k++) {
-        codes[0][k] = (int8_t)(take(r, 1) % 5);  /* 4: out of range, read as "sqrt" */
-        codes[1][k] = (int8_t)(take(r, 1) % 4);
+        falloff[k] = (int8_t)(take(r, 1) % 4);
+        highlight[k] = (int8_t)(take(r, 1) % 3);
         varies[k] = (uint8_t)(take(r, 1) % 2);
     }
+    if (n > 0 && take(r, 1) % 16 == 15) falloff[take(r, 1) % un] = 4;   /* a code out of range: refused */
+    if (n > 0 && take(r, 1) % 16 == 15) highlight[take(r, 1) % un] = -1;
     varies[n] = take(r, 1) % 16 == 15;  /* the background never varies: refused */
     ht_lit_model m;
     memset(&m, 0, sizeof m);
     m.n_polygons = take(r, 1) % 16 == 15 ? -1 : n;
     m.channels = ch;
     m.perspective = (int32_t)(take(r, 1) % 2);
-    m.ax = doubles[0], m.bx = doubles[1], m.ay = doubles[2], m.by = doubles[3];
-    at = 4;
-    m.planes = TAKE_DOUBLES(3 * MAX_N);
-    m.normals = TAKE_DOUBLES(3 * MAX_N);
-    m.plane_h = TAKE_DOUBLES(MAX_N);
-    m.color = TAKE_DOUBLES(3 * MAX_N);
-    m.m_color = take(r, 1) % 2 ? TAKE_DOUBLES(3 * MAX_N) : NULL;
-    m.K = TAKE_DOUBLES(MAX_N), m.M = TAKE_DOUBLES(MAX_N), m.C = TAKE_DOUBLES(MAX_N);
-    m.u = TAKE_DOUBLES(MAX_N), m.W = TAKE_DOUBLES(MAX_N), m.w = TAKE_DOUBLES(MAX_N);
-    m.falloff = codes[0];
-    m.highlight = codes[1];
-    m.dir_L = TAKE_DOUBLES(3 * MAX_N);
+    double *view = drawn_doubles(r, 4, hostile);
+    m.ax = view[0], m.bx = view[1], m.ay = view[2], m.by = view[3];
+    double *planes = drawn_doubles(r, 3 * un, hostile), *normals = drawn_doubles(r, 3 * un, hostile);
+    double *plane_h = drawn_doubles(r, un, hostile), *color = drawn_doubles(r, c * un, hostile);
+    double *m_color = take(r, 1) % 2 ? drawn_doubles(r, c * un, hostile) : NULL;
+    double *terms = drawn_doubles(r, 6 * un, hostile);  /* K, M, C, u, W, w, each its own run */
+    double *dir_L = drawn_doubles(r, c * un, hostile);
     m.specular = (int32_t)(take(r, 1) % 2);
-    m.dir_S = m.specular || take(r, 1) % 2 ? TAKE_DOUBLES(3 * MAX_N) : NULL;
+    double *dir_S = m.specular || take(r, 1) % 2 ? drawn_doubles(r, c * un, hostile) : NULL;
+    double *to_light = drawn_doubles(r, 3 * (size_t)nd, hostile), *dir_weight = drawn_doubles(r, c * (size_t)nd, hostile);
+    double *dir_cos = drawn_doubles(r, un * (size_t)nd, hostile);
+    double *position = drawn_doubles(r, 3 * (size_t)np, hostile), *point_weight = drawn_doubles(r, c * (size_t)np, hostile);
+    double *numerators = drawn_doubles(r, un * (size_t)np, hostile), *signed_numerators = drawn_doubles(r, un * (size_t)np, hostile);
+    double *fog = drawn_doubles(r, 2 + 2 * c, hostile), *table = drawn_doubles(r, c * (un + 1), hostile);
+    m.planes = planes, m.normals = normals, m.plane_h = plane_h, m.color = color, m.m_color = m_color;
+    m.K = terms, m.M = terms + un, m.C = terms + 2 * un, m.u = terms + 3 * un, m.W = terms + 4 * un, m.w = terms + 5 * un;
+    m.falloff = falloff, m.highlight = highlight, m.dir_L = dir_L, m.dir_S = dir_S;
     m.view_dependent = (int32_t)(take(r, 1) % 2);
-    m.n_directional = nd;
-    m.n_point = np;
-    m.to_light = TAKE_DOUBLES(3 * MAX_LIGHTS);
-    m.dir_weight = TAKE_DOUBLES(3 * MAX_LIGHTS);
-    m.dir_cos = TAKE_DOUBLES(MAX_N * MAX_LIGHTS);
-    m.light_position = TAKE_DOUBLES(3 * MAX_LIGHTS);
-    m.point_weight = TAKE_DOUBLES(3 * MAX_LIGHTS);
-    m.numerators = TAKE_DOUBLES(MAX_N * MAX_LIGHTS);
-    m.signed_numerators = TAKE_DOUBLES(MAX_N * MAX_LIGHTS);
+    m.n_directional = nd, m.n_point = np;
+    m.to_light = to_light, m.dir_weight = dir_weight, m.dir_cos = dir_cos;
+    m.light_position = position, m.point_weight = point_weight;
+    m.numerators = numerators, m.signed_numerators = signed_numerators;
     m.fog = (int32_t)(take(r, 1) % 4);  /* 3: out of range */
-    m.fog_start = doubles[at++], m.fog_end = doubles[at++];
-    m.fog_density = TAKE_DOUBLES(3);
-    m.fog_color = TAKE_DOUBLES(3);
-    m.varies = varies;
-    m.table = TAKE_DOUBLES(3 * (MAX_N + 1));
-#undef TAKE_DOUBLES
-    if (at > N_DOUBLES) fail("shade_made_up: more doubles taken than drawn");
+    m.fog_start = fog[0], m.fog_end = fog[1], m.fog_density = fog + 2, m.fog_color = fog + 2 + c;
+    m.varies = varies, m.table = table;
     int32_t *ids = xmalloc((size_t)count * sizeof *ids);
     int64_t *pixels = xmalloc((size_t)count * sizeof *pixels);
     for (int64_t i = 0; i < count; i++) {
@@ -346,8 +346,9 @@ static void shade_made_up(reader *r)
     }
     const int use_pixels = (int)(take(r, 1) % 2);
     const int64_t first = take(r, 1) % 16 == 15 ? INT64_MAX - 5 : (int64_t)(take(r, 2) % 5000);
-    double *out = xmalloc((size_t)count * c * sizeof *out), *again = xmalloc((size_t)count * c * sizeof *out);
-    for (size_t i = 0; i < (size_t)count * c; i++) out[i] = again[i] = 7.0;
+    const size_t values = (size_t)count * c;
+    double *out = xmalloc(values * sizeof *out), *again = xmalloc(values * sizeof *out);
+    for (size_t i = 0; i < values; i++) out[i] = again[i] = 7.0;
     ht_lit_counts counts, counts_again;
     memset(&counts, 0, sizeof counts);
     memset(&counts_again, 0, sizeof counts_again);
@@ -355,21 +356,23 @@ static void shade_made_up(reader *r)
     if (status != HT_OK && status != HT_ERR_ARGUMENT) fail("ht_shade_lit: unexpected status");
     shade_outcomes[status == HT_OK]++;
     if (status == HT_OK) {
-        for (size_t i = 0; i < (size_t)count * c; i++)
+        for (size_t i = 0; i < values; i++)
             if (!(isnan(out[i]) || (out[i] >= 0 && out[i] <= 1))) fail("ht_shade_lit: a value out of [0, 1]");
         if (ht_shade_lit(&m, ids, use_pixels ? pixels : NULL, first, count, width, 1, again, &counts_again) != HT_OK
-            || memcmp(out, again, (size_t)count * c * sizeof *out) != 0
-            || memcmp(&counts, &counts_again, sizeof counts) != 0)
+            || memcmp(out, again, values * sizeof *out) != 0 || memcmp(&counts, &counts_again, sizeof counts) != 0)
             fail("ht_shade_lit: another answer on one thread");
     } else {
-        for (size_t i = 0; i < (size_t)count * c; i++)
+        for (size_t i = 0; i < values; i++)
             if (memcmp(&out[i], &(double){7.0}, sizeof(double)) != 0) fail("ht_shade_lit: refused, but wrote");
     }
-    free(again);
-    free(out);
+    double *arrays[] = {again, out, table, fog, signed_numerators, numerators, point_weight, position, dir_cos,
+                        dir_weight, to_light, dir_S, dir_L, terms, m_color, color, plane_h, normals, planes, view};
+    for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) free(arrays[i]);
     free(pixels);
     free(ids);
-    free(doubles);
+    free(varies);
+    free(highlight);
+    free(falloff);
 }
 
 /* ht_hidden_back_faces on the polygons lifted to 3-D (offsets as they are,

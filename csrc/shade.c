@@ -191,6 +191,11 @@ static int model_valid(const ht_lit_model *m)
         return 0;
     if (m->varies[m->n_polygons]) return 0;  /* the background is never evaluated */
     if (m->n_polygons == 0) return 1;
+    if (!m->falloff || !m->highlight) return 0;
+    for (int64_t k = 0; k < m->n_polygons; k++)
+        if (m->falloff[k] < FALLOFF_NONE || m->falloff[k] > FALLOFF_SQRT
+            || m->highlight[k] < HIGHLIGHT_PAPER || m->highlight[k] > HIGHLIGHT_BLINN)
+            return 0;
     return m->planes && m->normals && m->plane_h && m->color && m->K && m->M && m->C && m->u
         && m->W && m->w && m->falloff && m->highlight && m->dir_L && (!m->specular || m->dir_S)
         && (m->n_directional == 0 || (m->to_light && m->dir_weight && m->dir_cos))
@@ -252,8 +257,10 @@ static void *shade_band_run(void *arg)
     ht_lit_counts counts;
     memset(&counts, 0, sizeof counts);
     const int64_t step = (int64_t)b->threads * SHADE_CHUNK;
-    for (int64_t chunk = (int64_t)b->thread * SHADE_CHUNK; chunk < b->n; chunk += step)
+    for (int64_t chunk = (int64_t)b->thread * SHADE_CHUNK; chunk < b->n; chunk += step) {
         shade_range(b, chunk, b->n - chunk < SHADE_CHUNK ? b->n : chunk + SHADE_CHUNK, &counts);
+        if (b->n - chunk <= step) break;  /* (the next chunk would be past the end, or overflow) */
+    }
     b->counts = counts;
     return NULL;
 }

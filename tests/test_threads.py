@@ -1,5 +1,6 @@
 """How many threads a render takes: all the cores for a big scene, one for a small one."""
 import json
+from pathlib import Path
 
 import numpy as np
 from click.testing import CliRunner
@@ -7,12 +8,12 @@ from click.testing import CliRunner
 from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
 from halftone.bench_scenes import slivers
-from halftone.render import (SCAN_THREADS_MIN_PIXELS, THREADS_MAX_POLYGONS_PER_PIXEL,
+from halftone.render import (SCAN_THREADS_MIN_PIXELS, SHADE_THREADS_MIN_PIXELS, THREADS_MAX_POLYGONS_PER_PIXEL,
                              THREADS_MIN_OUTLINE, THREADS_MIN_OUTLINE_SIDES, THREADS_MIN_PIXELS_AA,
                              THREADS_MIN_POLYGONS,
                              THREADS_MIN_POLYGONS_AA, RenderOptions, automatic_threads,
-                             available_cores, outline_length, render, scan_threads)
-from halftone.scene import parse_scene
+                             available_cores, outline_length, render, scan_threads, shade_threads)
+from halftone.scene import load_scene, parse_scene
 
 
 def kernel_polygons(stats) -> int:
@@ -138,3 +139,23 @@ def test_scenes_side_by_side_share_the_cores(tmp_path):
     for name in ("a", "b"):
         stats = json.loads((out / "stats" / f"{name}.json").read_text())
         assert stats["threads"] == max(1, available_cores() // 2)
+
+
+def test_lit_pictures_are_shaded_on_every_core_from_a_size_on():
+    cores = min(64, available_cores())
+    assert shade_threads(SHADE_THREADS_MIN_PIXELS - 1, RenderOptions()) == 1
+    assert shade_threads(SHADE_THREADS_MIN_PIXELS, RenderOptions()) == cores
+    assert shade_threads(SHADE_THREADS_MIN_PIXELS, RenderOptions(max_threads=1)) == 1
+    assert shade_threads(10, RenderOptions(threads=3)) == 3  # the render's own, as asked
+
+
+def test_a_lit_picture_is_the_same_on_any_number_of_threads():
+    # Point lights, a highlight, fog and --aa 2 (its fragments shaded too), on
+    # a picture large enough that the shading shares its pixels out.
+    path = Path(__file__).resolve().parents[1] / "scenes" / "extensions.json"
+    scene = load_scene(str(path))
+    one = render(scene, RenderOptions(width=200, height=150, threads=1, aa=2))
+    for threads in (2, 3):
+        many = render(scene, RenderOptions(width=200, height=150, threads=threads, aa=2))
+        assert many.image.tobytes() == one.image.tobytes()
+        assert many.stats["shading"] == one.stats["shading"]

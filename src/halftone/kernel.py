@@ -358,7 +358,7 @@ class LitModel:
     def __init__(self, *, channels: int, perspective: bool, view_plane, fog: Optional[str],
                  fog_start: float = 0.0, fog_end: float = 0.0, specular: bool, view_dependent: bool,
                  **arrays):
-        n = len(arrays["plane_h"])
+        n = len(arrays["plane_h"]) if arrays.get("plane_h") is not None else 0
         ch = int(channels)
         if ch not in (1, 3):
             raise ValueError(f"channels: expected 1 or 3, got {ch}")
@@ -370,11 +370,15 @@ class LitModel:
                 if not optional:
                     raise ValueError(f"lit model: {name} missing")
                 return ffi.NULL
-            a = _as_c(np.asarray(value).reshape((rows,) + tail), dtype, tail, name)
+            a = _as_c(value, dtype, tail, name)
+            if a.shape != (rows,) + tail:
+                raise ValueError(f"lit model: {name}: expected shape {(rows,) + tail}, got {a.shape}")
             keep[name] = a
             ctype = {np.float64: "double[]", np.int8: "int8_t[]", np.uint8: "uint8_t[]"}[dtype]
             return ffi.from_buffer(ctype, a)
 
+        if arrays.get("plane_h") is None:
+            raise ValueError("lit model: plane_h missing")
         nd = len(arrays.get("to_light", ()))
         npt = len(arrays.get("light_position", ()))
         m = ffi.new("ht_lit_model *")
@@ -419,10 +423,21 @@ def shade_lit(model: LitModel, ids: np.ndarray, width: int, pixels: Optional[np.
     same values on any number; csrc/shade.c); counts, a dict of
     LIT_COUNT_FIELDS.  ``out``, if given, is written (float64, C-contiguous,
     len(ids) x channels values)."""
-    ids = np.ascontiguousarray(np.asarray(ids).ravel(), dtype=np.int32)
+    def integers(values, dtype, name):  # refused rather than truncated or wrapped
+        given = np.asarray(values).ravel()
+        if given.dtype.kind not in "iu":
+            raise ValueError(f"{name}: expected integers, got {given.dtype}")
+        info = np.iinfo(dtype)
+        if len(given) and (given.min() < info.min or given.max() > info.max):
+            raise ValueError(f"{name}: values out of the range of {np.dtype(dtype).name}")
+        return np.ascontiguousarray(given, dtype=dtype)
+
+    if not 1 <= threads <= 64:
+        raise ValueError(f"threads must be from 1 to 64, got {threads}")
+    ids = integers(ids, np.int32, "ids")
     n = len(ids)
     if pixels is not None:
-        pixels = np.ascontiguousarray(np.asarray(pixels).ravel(), dtype=np.int64)
+        pixels = integers(pixels, np.int64, "pixels")
         if len(pixels) != n:
             raise ValueError(f"pixels: expected {n}, one a polygon number, got {len(pixels)}")
     if out is None:
@@ -433,10 +448,11 @@ def shade_lit(model: LitModel, ids: np.ndarray, width: int, pixels: Optional[np.
     counts = ffi.new("ht_lit_counts *")
     status = lib.ht_shade_lit(model.struct, ffi.from_buffer("int32_t[]", ids),
                               ffi.from_buffer("int64_t[]", pixels) if pixels is not None else ffi.NULL,
-                              int(first), n, int(width), max(1, min(int(threads), 64)),
+                              int(first), n, int(width), int(threads),
                               ffi.from_buffer("double[]", out) if n else ffi.NULL, counts)
     if status == lib.HT_ERR_ARGUMENT:
-        raise ValueError("shade_lit: a polygon number out of the model, a negative pixel or a bad model")
+        raise ValueError("shade_lit: a polygon number out of the model, a negative pixel, or a model "
+                         "whose codes or sizes are out of range")
     _check("ht_shade_lit", status)
     return out, {name: int(getattr(counts, name)) for name in LIT_COUNT_FIELDS}
 

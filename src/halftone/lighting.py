@@ -367,7 +367,8 @@ class LightingModel:
         return values, counts["clamped"]
 
     def kernel_model(self) -> kernel.LitModel:
-        """The model in the C kernel's layout (built once)."""
+        """The model in the C kernel's layout: built at the first call, and
+        not again (a model is not changed once built)."""
         if self._kernel is None:
             view = self.view
             fog = self.fog
