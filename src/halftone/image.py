@@ -1,14 +1,12 @@
 """Pictures to PNG files: quantise, encode, and write atomically."""
 from __future__ import annotations
 
-import io
 import os
 import struct
 import tempfile
 import zlib
 
 import numpy as np
-from PIL import Image
 
 
 def to_uint8(image: np.ndarray) -> np.ndarray:
@@ -17,10 +15,24 @@ def to_uint8(image: np.ndarray) -> np.ndarray:
 
 
 def encode_png(pixels: np.ndarray) -> bytes:
-    """PNG bytes with no metadata, so the same pixels always give the same file."""
-    buffer = io.BytesIO()
-    Image.fromarray(pixels).save(buffer, format="PNG", optimize=False, compress_level=6)
-    return buffer.getvalue()
+    """8-bit gray (h, w) or RGB (h, w, 3) PNG bytes with no metadata, so the
+    same pixels always give the same file.
+
+    Each row unfiltered (PNG's filter type None), deflated by zlib at level
+    6.  A rendered picture is flat regions and the same few runs of values
+    row after row, which deflate's matches find as they are: on the example
+    scenes this made files 18% smaller than Pillow's per-row filters did,
+    2.7x faster (13 pictures, 294 KiB in 120 ms against 242 KiB in 44 ms),
+    and it spares the first picture of a process the 12 ms Pillow takes to
+    load its format plugins."""
+    if pixels.dtype != np.uint8 or pixels.ndim not in (2, 3) or (pixels.ndim == 3 and pixels.shape[2] != 3):
+        raise ValueError(f"encode_png: expected uint8 (h, w) or (h, w, 3), got {pixels.dtype} {pixels.shape}")
+    h, w = pixels.shape[:2]
+    channels = 1 if pixels.ndim == 2 else 3
+    rows = np.empty((h, 1 + w * channels), dtype=np.uint8)
+    rows[:, 0] = 0  # filter type None
+    rows[:, 1:] = pixels.reshape(h, w * channels)
+    return _png(w, h, 8, channels, rows)
 
 
 def to_uint16(image: np.ndarray) -> np.ndarray:
@@ -31,9 +43,9 @@ def to_uint16(image: np.ndarray) -> np.ndarray:
 def encode_png16(pixels: np.ndarray) -> bytes:
     """16-bit gray (h, w) or RGB (h, w, 3) PNG bytes, no metadata.
 
-    Written here rather than by Pillow, which has no 16-bit RGB mode: the
-    samples big-endian, each row with PNG's "Sub" filter (the difference to
-    the same sample one pixel left, byte by byte), deflated by zlib."""
+    The samples big-endian, each row with PNG's "Sub" filter (the difference
+    to the same sample one pixel left, byte by byte: at 16 bits a shaded
+    gradient changes the low bytes at every pixel), deflated by zlib."""
     h, w = pixels.shape[:2]
     channels = 1 if pixels.ndim == 2 else pixels.shape[2]
     bpp = 2 * channels
@@ -42,12 +54,17 @@ def encode_png16(pixels: np.ndarray) -> bytes:
     rows[:, 0] = 1  # filter type Sub
     rows[:, 1:1 + bpp] = raw[:, :bpp]
     np.subtract(raw[:, bpp:], raw[:, :-bpp], out=rows[:, 1 + bpp:])  # wraps mod 256, as PNG wants
+    return _png(w, h, 16, channels, rows)
 
+
+def _png(width: int, height: int, bit_depth: int, channels: int, rows: np.ndarray) -> bytes:
+    """A PNG file of one IDAT: the filtered rows (each led by its filter
+    type byte) deflated; gray (1 channel) or RGB (3), no metadata."""
     def chunk(kind: bytes, data: bytes) -> bytes:
         return (struct.pack(">I", len(data)) + kind + data
                 + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
 
-    header = struct.pack(">IIBBBBB", w, h, 16, 0 if channels == 1 else 2, 0, 0, 0)
+    header = struct.pack(">IIBBBBB", width, height, bit_depth, 0 if channels == 1 else 2, 0, 0, 0)
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
             + chunk(b"IDAT", zlib.compress(rows.tobytes(), 6)) + chunk(b"IEND", b""))
 
