@@ -21,10 +21,10 @@ def encode_png(pixels: np.ndarray) -> bytes:
     Each row unfiltered (PNG's filter type None), deflated by zlib at level
     6.  A rendered picture is flat regions and the same few runs of values
     row after row, which deflate's matches find as they are: on the example
-    scenes this made files 18% smaller than Pillow's per-row filters did,
-    2.6x faster (13 pictures, 294 KiB in 104 ms against 243 KiB in 40 ms, Pillow warm),
-    and it spares the first picture of a process the 12 ms Pillow takes to
-    load its format plugins."""
+    scenes this made files 17% smaller than Pillow's per-row filters did,
+    and 2.6x faster (13 pictures: 243 KiB in 40 ms against 294 KiB in 104,
+    Pillow warm); and it spares the first picture of a process the 12 ms
+    Pillow takes to load its format plugins."""
     if pixels.dtype != np.uint8 or pixels.ndim not in (2, 3) or (pixels.ndim == 3 and pixels.shape[2] != 3):
         raise ValueError(f"encode_png: expected uint8 (h, w) or (h, w, 3), got {pixels.dtype} {pixels.shape}")
     h, w = pixels.shape[:2]
