@@ -82,17 +82,18 @@ def random_lit_scene(seed: int, *, exact_powers: bool, fog=False, light_kind=Non
     return data
 
 
-def model_and_pixels(data: dict):
+def model_and_pixels(data: dict, width: int = WIDTH, height: int = HEIGHT):
+    """The scene's lighting model, and every polygon (and the background) at
+    every pixel: what the functions give there, whether or not the polygon
+    is seen at that pixel."""
     scene = parse_scene(data)
-    view = make_view(scene.camera, WIDTH, HEIGHT)
+    view = make_view(scene.camera, width, height)
     screen = project_polygons(scene.vertices, scene.offsets, view)
     mode = resolve_mode(scene)
     model = LightingModel.build(scene, screen, mode, picture_channels(scene, mode))
     n = screen.kernel.n_polygons
-    # Every polygon (and the background) at every pixel: what the functions
-    # give there, whether or not the polygon is seen at that pixel.
-    pix = np.tile(np.arange(WIDTH * HEIGHT), n + 1)
-    poly = np.repeat(np.arange(-1, n), WIDTH * HEIGHT).astype(np.int32)
+    pix = np.tile(np.arange(width * height), n + 1)
+    poly = np.repeat(np.arange(-1, n), width * height).astype(np.int32)
     return model, pix, poly
 
 
@@ -182,24 +183,12 @@ def test_a_light_on_the_surface_is_full_brightness_there():
             "polygons": [{"vertices": [[-3, -3, 0], [3, -3, 0], [3, 3, 0], [-3, 3, 0]], "material": "dull"}],
             "materials": {"dull": {"W": 0, "falloff": "r", "C": 0}},
             "lights": [{"position": [0.25, 0.25, 0.0]}]}  # the centre of pixel (4, 3)
-    model, pix, poly = model_and_pixels_sized(data, 8, 8)
+    model, pix, poly = model_and_pixels(data, 8, 8)
     got, _ = model.values(pix, poly, 8)
     want = numpy_values_by_polygon(model, pix, poly, 8)
     assert got.tobytes() == want.tobytes()
     lit = np.flatnonzero(poly == 0)
     assert np.all((got[lit] >= 0) & (got[lit] <= 1)) and got[lit[3 * 8 + 4]].min() == 1.0
-
-
-def model_and_pixels_sized(data: dict, width: int, height: int):
-    scene = parse_scene(data)
-    view = make_view(scene.camera, width, height)
-    screen = project_polygons(scene.vertices, scene.offsets, view)
-    mode = resolve_mode(scene)
-    model = LightingModel.build(scene, screen, mode, picture_channels(scene, mode))
-    n = screen.kernel.n_polygons
-    pix = np.tile(np.arange(width * height), n + 1)
-    poly = np.repeat(np.arange(-1, n), width * height).astype(np.int32)
-    return model, pix, poly
 
 
 def test_a_whole_picture_in_raster_order_is_the_pixels_named_one_by_one():
