@@ -27,7 +27,10 @@ each of its runs.  Otherwise only the varying factors are evaluated per pixel
 centre, and only those the scene needs: a point light's ``|X - L|`` (for
 theta, and reused as r for the falloff), the falloff, the powers (only where
 an exponent is not 1 or a highlight has W > 0), the view vector (only for
-phong and blinn highlights), the fog.  ``counts`` records each.
+phong and blinn highlights), the fog.  ``counts`` records each.  The terms
+per polygon are built here in numpy; the per-pixel evaluation runs in C
+(csrc/shade.c, through ``LightingModel.values``), one pixel at a time, and
+``evaluate`` is its numpy reading, bit for bit the same steps.
 """
 from __future__ import annotations
 
@@ -273,7 +276,10 @@ class LightingModel:
         return p, q, key
 
     def evaluate(self, pix: np.ndarray, poly: np.ndarray, width: int) -> np.ndarray:
-        """The shading functions at pixel centres ``pix`` (flat) on polygons ``poly``: (len, ch)."""
+        """The shading functions at pixel centres ``pix`` (flat) on polygons ``poly``: (len, ch).
+
+        The numpy reading of them, which the tests hold csrc/shade.c to
+        (tests/test_shading_kernel.py); renders take ``values``, in C."""
         m = len(pix)
         counts = self.counts
         x, y, z = self.surface_points(pix, poly, width)
