@@ -799,9 +799,12 @@ static int32_t nearest_at(subdivision *s, int64_t s_lo, int64_t s_hi, int64_t p_
             best_key = key;
         }
     }
+    /* (as in visit: the centre as the floats either side, the boxes as they are) */
+    const float cx_above = float_above(cx), cx_below = float_below(cx);
+    const float cy_above = float_above(cy), cy_below = float_below(cy);
     for (int64_t i = p_lo; i < p_hi; i++) {
         const item *it = &s->list[i];
-        if (it->x_max < cx || it->x_min > cx || it->y_max < cy || it->y_min > cy) continue;
+        if (it->x_max < cx_above || it->x_min > cx_below || it->y_max < cy_above || it->y_min > cy_below) continue;
         const int32_t k = it->k;
         const double key = depth_key(s->planes + 3 * (size_t)k, cx, cy);
         if (best >= 0 && (key > best_key || (key == best_key && k > best))) continue;
@@ -868,8 +871,12 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
 
     /* Classify the parent's intersecting polygons against the square */
     int64_t p_end = p_hi, top = s_hi;
-    const double lo_x = cx - h - HT_SQUARE_MARGIN, hi_x = cx + h + HT_SQUARE_MARGIN;
-    const double lo_y = cy - h - HT_SQUARE_MARGIN, hi_y = cy + h + HT_SQUARE_MARGIN;
+    /* The grown square's sides as the nearest floats within them: a float
+     * box compares with these as with the doubles (no float lies between a
+     * side and its float), and each box is not converted to double first,
+     * four conversions a polygon a square. */
+    const float lo_x = float_above(cx - h - HT_SQUARE_MARGIN), hi_x = float_below(cx + h + HT_SQUARE_MARGIN);
+    const float lo_y = float_above(cy - h - HT_SQUARE_MARGIN), hi_y = float_below(cy + h + HT_SQUARE_MARGIN);
     stats->classification_tests += p_hi - p_lo;
     for (int64_t i = p_lo; i < p_end;) {
         const item it = list[i];
