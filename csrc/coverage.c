@@ -511,11 +511,11 @@ static int edge_separates(const double *xy, int64_t ab, int64_t ae, int turn, in
 
 enum { CLIP_ROOM = 2 * SIMPLE_MAX_VERTICES + 8 };
 
+static int clip_sides(const double *in, int m, const double *d, double *out);
+
 /* Clip the convex outline in[0 .. m) to the half-plane where
  * side * orient(a, b, p) >= 0, into out; the new count, or -1 if it would
  * not fit (it cannot, for a convex outline: each line adds one vertex). */
-static int clip_sides(const double *in, int m, const double *d, double *out);
-
 static int clip_line(const double *in, int m, double *out,
                      double ax, double ay, double bx, double by, double side)
 {
@@ -572,8 +572,9 @@ static int clip_to_square(const double *xy, int64_t b, int64_t e, double x0, dou
     /* Each side in turn, as clip_line would cut along it (bottom, right,
      * top, left, counter-clockwise in +y), with its orientations written
      * out: with one of a side's two coordinate differences zero, the same
-     * values, to the sign of a zero (and where a difference overflows, a
-     * number for clip_line's zero times infinity).  A side no vertex is
+     * values but for the sign of a zero (a vertex on the right or the top
+     * side gets -0 where clip_line gave +0), which can change the sign of
+     * a zero coordinate of the outline, and no area.  A side no vertex is
      * beyond cuts nothing and is passed by (a mesh's face at a pixel's
      * corner crosses one or two). */
     const double w = x1 - x0, hw = y1 - y0;

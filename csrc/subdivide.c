@@ -559,7 +559,10 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
         for (int64_t i = p_lo; i < p_seen; i++)
             if (s->translucent[s->list[i].k]) return 0;
     }
-    int32_t pos_set[MAX_SET], neg_set[MAX_SET];
+    /* Room for all of part 2 (at most MAX_SET, below) and a surrounder, so
+     * that no set runs out partway through the list: which polygon came
+     * last would then decide, and threads take the list in other orders. */
+    int32_t pos_set[MAX_SET + 1], neg_set[MAX_SET + 1];
     int n_pos = 0, n_neg = 0;
     halves hv;
     double lx, ly, dx, dy;
@@ -639,7 +642,6 @@ static int one_line(subdivision *s, int32_t x0, int32_t y0, int32_t size,
                 partial[n_partial++] = k;
                 continue;
             }
-            if (n_pos >= MAX_SET || n_neg >= MAX_SET) return 0;
             int pos_in, neg_in;
             if (s->orient[k] && spans) {
                 /* k's inside is on its edge's positive side; that is the
@@ -1343,6 +1345,9 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
         j->fragment_capacity = room > 0 && weights > 0
             ? (int64_t)((double)room * (double)(j->capacity + j->n_items) / (double)weights)
             : 0;
+        /* (a share rounded up, once room x weight passes 2^53, stays in the room) */
+        if (j->fragment_capacity > nf + room - fragment_offset)
+            j->fragment_capacity = nf + room - fragment_offset > 0 ? nf + room - fragment_offset : 0;
         fragment_offset += j->fragment_capacity;
     }
     if (offset > out->entries_capacity || (out->segments && offset > out->segments_capacity))

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from halftone import kernel
+from halftone.bench_scenes import mesh_n
 from halftone.camera import make_view, project_polygons
 from halftone.render import RenderOptions, render
 from halftone.scene import parse_scene
@@ -60,6 +61,7 @@ def test_threads_give_the_same_display_file(method, threads):
     e2, g2, f2, s2, _ = kernel.subdivide(screen.kernel, 200, 150, method=method, threads=threads)
     assert np.array_equal(e1, e2) and g1.tobytes() == g2.tobytes()
     assert s1.squares_per_level == s2.squares_per_level
+    assert s1.polygons_per_level == s2.polygons_per_level
     # A pixel tests a polygon's winding only if it is nearer than the best so
     # far, so edge_tests depends on the order the polygons come in, which
     # threads change; every decision, and every other count, does not.
@@ -67,6 +69,51 @@ def test_threads_give_the_same_display_file(method, threads):
     c2 = {k: v for k, v in s2.counts.items() if k != "edge_tests"}
     assert c1 == c2
     assert abs(s1.counts["edge_tests"] - s2.counts["edge_tests"]) <= 0.01 * s1.counts["edge_tests"]
+
+
+@pytest.mark.parametrize("devices", [kernel.Devices(), kernel.Devices(three_part_list=False),
+                                     kernel.Devices(shelve_hidden=False), kernel.Devices(one_edge_tags=False)],
+                         ids=["all", "no-three-part-list", "no-shelving", "no-tags"])
+@pytest.mark.parametrize("aa", [0, 2, "exact"])
+@pytest.mark.parametrize("method", ["quad", "edge"])
+def test_threads_change_no_record_and_no_count_with_any_device_and_aa(devices, aa, method):
+    # A mesh (the tiles' polygon lists are then a fraction of their
+    # parents'), every device on and off, with and without anti-aliasing.
+    scene = parse_scene(mesh_n(2000, 120, 90))
+    view = make_view(scene.camera, 120, 90)
+    screen = project_polygons(scene.vertices, scene.offsets, view)
+    one = kernel.subdivide(screen.kernel, 120, 90, method=method, devices=devices, aa=aa)
+    for threads in (2, 4):
+        many = kernel.subdivide(screen.kernel, 120, 90, method=method, devices=devices, aa=aa, threads=threads)
+        for a, b in zip(one[:3], many[:3]):
+            assert a.tobytes() == b.tobytes()
+        assert one[3].squares_per_level == many[3].squares_per_level
+        assert one[3].polygons_per_level == many[3].polygons_per_level
+        counts = {k: v for k, v in one[3].counts.items() if k != "edge_tests"}
+        assert counts == {k: v for k, v in many[3].counts.items() if k != "edge_tests"}
+
+
+def test_one_line_squares_do_not_depend_on_the_order_of_their_polygons():
+    # 23 triangles on one side of an edge and one on the other, behind a
+    # surrounder: 25 to sort by side, which the edge method's sets must hold
+    # whatever the order they come in (threads take the lists in others).
+    a, b = (10.0, 24.3), (38.0, 24.3)
+    base = [[(-100, -100), (200, -100), (200, 200), (-100, 200)]] + \
+           [[a, b, (24.0 + 0.1 * i, 24.3 + 1000 + i)] for i in range(23)] + [[b, a, (24.0, 24.3 - 1000)]]
+    base_keys = [10.0] + [1.0 + 0.01 * i for i in range(23)] + [0.5]
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        near = [[(x, y), (x + 0.8, y), (x, y + 0.8)] for x, y in rng.uniform(1, 14, (8, 2))]
+        polygons, keys = base + near, base_keys + [0.1] * len(near)
+        order = rng.permutation(len(polygons))
+        xy = np.array([p for i in order for p in polygons[i]], dtype=np.float64)
+        offsets = np.cumsum([0] + [len(polygons[i]) for i in order]).astype(np.int64)
+        planes = np.array([[0.0, 0.0, keys[i]] for i in order])
+        p = kernel.KernelPolygons(xy=xy, offsets=offsets, planes=planes)
+        e1, g1, _, s1, _ = kernel.subdivide(p, 64, 64, method="edge", threads=1)
+        e2, g2, _, s2, _ = kernel.subdivide(p, 64, 64, method="edge", threads=2)
+        assert np.array_equal(e1, e2) and g1.tobytes() == g2.tobytes(), seed
+        assert s1.counts["one_line_squares"] == s2.counts["one_line_squares"]
 
 
 def test_edge_method_resolves_squares_with_one_line():
