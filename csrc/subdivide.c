@@ -119,6 +119,21 @@ static float float_above(double v)
     return (double)f < v ? nextafterf(f, INFINITY) : f;
 }
 
+/* The sides of the square of centre (cx, cy), half side h, grown by the
+ * margin, as the nearest floats within them.  A polygon's float box
+ * compares with these as it would with the doubles (no float lies between
+ * a side and its float), without being converted. */
+typedef struct grown_square {
+    float lo_x, hi_x, lo_y, hi_y;
+} grown_square;
+
+static grown_square grown(double cx, double cy, double h)
+{
+    const grown_square g = {float_above(cx - h - HT_SQUARE_MARGIN), float_below(cx + h + HT_SQUARE_MARGIN),
+                            float_above(cy - h - HT_SQUARE_MARGIN), float_below(cy + h + HT_SQUARE_MARGIN)};
+    return g;
+}
+
 static inline double depth_key(const double *plane, double x, double y)
 {
     return plane[0] * x + plane[1] * y + plane[2];
@@ -873,12 +888,9 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
 
     /* Classify the parent's intersecting polygons against the square */
     int64_t p_end = p_hi, top = s_hi;
-    /* The grown square's sides as the nearest floats within them: a float
-     * box compares with these as with the doubles (no float lies between a
-     * side and its float), and each box is not converted to double first,
-     * four conversions a polygon a square. */
-    const float lo_x = float_above(cx - h - HT_SQUARE_MARGIN), hi_x = float_below(cx + h + HT_SQUARE_MARGIN);
-    const float lo_y = float_above(cy - h - HT_SQUARE_MARGIN), hi_y = float_below(cy + h + HT_SQUARE_MARGIN);
+    /* (as floats: four conversions a polygon a square fewer) */
+    const grown_square g = grown(cx, cy, h);
+    const float lo_x = g.lo_x, hi_x = g.hi_x, lo_y = g.lo_y, hi_y = g.hi_y;
     stats->classification_tests += p_hi - p_lo;
     for (int64_t i = p_lo; i < p_end;) {
         const item it = list[i];
@@ -1213,12 +1225,10 @@ static void save_job(subdivision *s, int level, int32_t x0, int32_t y0, int32_t 
      * get them all. */
     j->n_items = 0;
     if (s->three_part_list) {
-        const double cx = x0 + 0.5 * size, cy = y0 + 0.5 * size, h = 0.5 * size - s->inset;
-        const double lo_x = cx - h - HT_SQUARE_MARGIN, hi_x = cx + h + HT_SQUARE_MARGIN;
-        const double lo_y = cy - h - HT_SQUARE_MARGIN, hi_y = cy + h + HT_SQUARE_MARGIN;
+        const grown_square g = grown(x0 + 0.5 * size, y0 + 0.5 * size, 0.5 * size - s->inset);
         for (int64_t i = p_lo; i < p_hi; i++) {
             const item *it = &s->list[i];
-            if (!(it->x_max < lo_x || it->x_min > hi_x || it->y_max < lo_y || it->y_min > hi_y))
+            if (!(it->x_max < g.lo_x || it->x_min > g.hi_x || it->y_max < g.lo_y || it->y_min > g.hi_y))
                 j->items[j->n_items++] = *it;
         }
     } else {
@@ -1318,6 +1328,12 @@ void ht__add_stats(ht_stats *into, const ht_stats *from)
     into->aa_exact_fallbacks += from->aa_exact_fallbacks;
 }
 
+/* What a job is expected to cost: the polygons it holds. */
+static int64_t job_cost(const job *j)
+{
+    return j->n_items + j->n_surround;
+}
+
 /* Run the saved jobs on threads and put every record back in prefix order.
  * The frontier phase's fragments (from one-line squares above the
  * frontier, with anti-aliasing) are the last nf of out->fragments. */
@@ -1357,9 +1373,9 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
      * wait: the tiles over a mesh's middle hold most of it.  Records are
      * put back in prefix order below, whichever thread ran what. */
     for (int64_t i = 0; i < t->n_jobs; i++) {
-        const int64_t cost = t->jobs[i].n_items + t->jobs[i].n_surround;
+        const int64_t cost = job_cost(&t->jobs[i]);
         int64_t at = i;
-        while (at > 0 && t->jobs[t->order[at - 1]].n_items + t->jobs[t->order[at - 1]].n_surround < cost) {
+        while (at > 0 && job_cost(&t->jobs[t->order[at - 1]]) < cost) {
             t->order[at] = t->order[at - 1];
             at--;
         }

@@ -358,7 +358,9 @@ class LitModel:
     def __init__(self, *, channels: int, perspective: bool, view_plane, fog: Optional[str],
                  fog_start: float = 0.0, fog_end: float = 0.0, specular: bool, view_dependent: bool,
                  **arrays):
-        n = len(arrays["plane_h"]) if arrays.get("plane_h") is not None else 0
+        if arrays.get("plane_h") is None:
+            raise ValueError("lit model: plane_h missing")
+        n = len(arrays["plane_h"])
         ch = int(channels)
         if ch not in (1, 3):
             raise ValueError(f"channels: expected 1 or 3, got {ch}")
@@ -377,8 +379,6 @@ class LitModel:
             ctype = {np.float64: "double[]", np.int8: "int8_t[]", np.uint8: "uint8_t[]"}[dtype]
             return ffi.from_buffer(ctype, a)
 
-        if arrays.get("plane_h") is None:
-            raise ValueError("lit model: plane_h missing")
         nd = len(arrays.get("to_light", ()))
         npt = len(arrays.get("light_position", ()))
         m = ffi.new("ht_lit_model *")
