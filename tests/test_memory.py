@@ -144,3 +144,36 @@ def test_kept_memory_is_not_paged_in_again():
     kept = faults("keep")
     assert faults("default") >= 20 * 512  # at least half of the 4 MiB each time
     assert kept <= 20 * 10
+
+
+KEPT_SCRATCH_CASES = [(method, aa, threads) for method in ("quad", "edge", "scanline")
+                      for aa in (0, 2, "exact") for threads in (1, 2)]
+
+
+@pytest.mark.parametrize("method, aa, threads", KEPT_SCRATCH_CASES)
+def test_kept_scratch_full_of_garbage_changes_nothing(monkeypatch, method, aa, threads):
+    """A process that keeps its scratch (the command line) reuses it dirty:
+    the kernel must read none of it before writing it."""
+    import numpy as np
+    from halftone import kernel
+    from halftone.render import render
+    from halftone.scene import parse_scene
+
+    scene = parse_scene(bench_scenes.mesh_1k(96, 72))
+    options = RenderOptions(method=method, aa=aa, threads=threads, mode="flat")
+    monkeypatch.setattr(kernel, "_keep_scratch", False)
+    fresh = render(scene, options)
+    monkeypatch.setattr(kernel, "_keep_scratch", True)
+    kernel.release_scratch()
+    render(scene, options)   # keeps its scratch
+    results = []
+    for garbage in (0xA5, 0xFF, 0x00):
+        kernel._kept.scratch[...] = garbage
+        results.append(render(scene, options))
+    kernel.release_scratch()
+    for again in results:
+        np.testing.assert_array_equal(again.image, fresh.image)
+        np.testing.assert_array_equal(again.ids, fresh.ids)
+        for part in ("entries", "segments", "fragments"):
+            assert getattr(again.display_file, part).tobytes() == getattr(fresh.display_file, part).tobytes()
+        assert again.stats["display_file"] == fresh.stats["display_file"]

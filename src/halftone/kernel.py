@@ -7,6 +7,7 @@ output memory is allocated here, as the header's ``*_size()`` functions ask.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from typing import NamedTuple, Optional
 
@@ -39,12 +40,15 @@ def sparse_empty(shape, dtype) -> np.ndarray:
 
 #: What a process that renders keeps of the memory it frees: blocks under
 #: MMAP_THRESHOLD bytes come from the C library's heap, and up to
-#: TRIM_THRESHOLD bytes of free heap are kept.  Larger blocks (a big
-#: picture's arrays) are still mapped and handed back whole: kept on the
-#: heap, the holes they leave raised a 512x512 render's resident peak above
-#: what it allocated (tests/test_memory.py); small pictures gain as much.
-MMAP_THRESHOLD = 4 << 20
-TRIM_THRESHOLD = 16 << 20
+#: TRIM_THRESHOLD bytes of free heap are kept.  Larger blocks are still
+#: mapped and handed back whole.  At 4 MiB (as first set), a 100,000-triangle
+#: mesh's projected points (4.8 MiB) were mapped afresh each render: 666 page
+#: faults of a 19 ms render at 160x120, 260 at 16 MiB.  Blocks kept on the
+#: heap leave holes that raise the resident peak: with 16 MiB a 512x512
+#: render of few_large peaked at 20 MiB resident against 22 MiB allocated
+#: (19 at 4 MiB), still under it (tests/test_memory.py).
+MMAP_THRESHOLD = 16 << 20
+TRIM_THRESHOLD = 48 << 20
 
 
 def keep_freed_memory() -> bool:
@@ -61,7 +65,44 @@ def keep_freed_memory() -> bool:
     The command line calls this at its start; a program that renders many
     pictures through the Python API can call it too.
     """
-    return bool(lib.ht_keep_freed_memory(MMAP_THRESHOLD, TRIM_THRESHOLD))
+    global _keep_scratch
+    kept = bool(lib.ht_keep_freed_memory(MMAP_THRESHOLD, TRIM_THRESHOLD))
+    _keep_scratch = True
+    return kept
+
+
+#: The largest kernel scratch a thread keeps between calls
+#: (see :func:`scratch_bytes`).
+SCRATCH_KEPT_MAX = 256 << 20
+_keep_scratch = False
+_kept = threading.local()
+
+
+def scratch_bytes(size: int) -> np.ndarray:
+    """uint8 scratch of ``size`` bytes for one kernel call, in ordinary pages.
+
+    Once the process keeps the memory it frees (:func:`keep_freed_memory`),
+    each Python thread keeps its largest scratch, up to SCRATCH_KEPT_MAX
+    bytes, and the next call reuses it: the subdivision's scratch for a
+    100,000-triangle mesh with ``--aa exact`` is 42 MiB, mapped afresh on
+    each render, and the 1,400 page faults of the pages it wrote were 2 ms of
+    a 50 ms render.  No kernel function reads scratch it has not written
+    (tests/test_memory.py renders into scratch full of garbage); scratch is
+    never part of a result, so nothing returned shares it.
+    """
+    if not _keep_scratch or size > SCRATCH_KEPT_MAX:
+        return sparse_empty(size, np.uint8)
+    held = getattr(_kept, "scratch", None)
+    if held is None or held.nbytes < size:
+        _kept.scratch = held = None  # (the old one freed before the new one is made)
+        _kept.scratch = held = sparse_empty(size, np.uint8)
+    return held[:size]
+
+
+def release_scratch() -> None:
+    """Free the scratch this thread keeps (memory.peak_memory_bytes measures
+    a render's scratch as allocated by that render)."""
+    _kept.scratch = None
 
 
 def _check(function: str, status: int) -> None:
@@ -122,6 +163,26 @@ assert SEGMENT_DTYPE.itemsize == ffi.sizeof("ht_segment")
 FRAGMENT_DTYPE = np.dtype([("weight", "<f8"), ("x", "<i4"), ("y", "<i4"), ("polygon", "<i4"),
                            ("unused", "<i4")])
 assert FRAGMENT_DTYPE.itemsize == ffi.sizeof("ht_fragment")
+
+def copy_records(records: np.ndarray) -> np.ndarray:
+    """A copy of a 1-d record array (SEGMENT_DTYPE, FRAGMENT_DTYPE): its bytes
+    copied as bytes, some eight times as fast as numpy's copy of a
+    structured array, which goes field by field."""
+    records = np.ascontiguousarray(records)
+    out = np.empty(records.shape, records.dtype)  # (an array of its own, not a view of bytes)
+    out.view(np.uint8)[...] = records.view(np.uint8)
+    return out
+
+
+def renumbered(records: np.ndarray, fields, lookup: np.ndarray) -> np.ndarray:
+    """A copy of a record array whose int32 ``fields`` are each replaced by
+    its row of ``lookup`` (-1 taking the last)."""
+    out = copy_records(records)
+    for name in fields:
+        column = out[name]
+        column[...] = np.take(lookup, column, mode="wrap")  # (-1 wraps to the last)
+    return out
+
 
 #: --aa settings and their ht_options.aa values.
 AA_EXACT = "exact"
@@ -220,7 +281,7 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     size = lib.ht_subdivide_scratch_size(c.struct, options)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or polygon count out of the kernel's range")
-    scratch = sparse_empty(size, np.uint8)
+    scratch = scratch_bytes(size)
     # Every record covers at least one pixel of the image and no two overlap,
     # so about width*height records suffice; untouched pages cost nothing.
     capacity = lib.ht_display_file_capacity(options)
@@ -283,7 +344,7 @@ def scan(entries: np.ndarray, width: int, height: int, segments: np.ndarray = No
     size = lib.ht_scan_scratch_size(n, width, height, threads)
     if size == 0:
         raise ValueError(f"image size {width}x{height} or entry count out of the kernel's range")
-    scratch = np.empty(size, dtype=np.uint8)
+    scratch = scratch_bytes(size)
     ids = np.empty((height, width), dtype=np.int32)
     d = ffi.new("ht_display_file *")
     d.entries = ffi.from_buffer("ht_entry[]", entries) if len(entries) else ffi.NULL
@@ -512,7 +573,7 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
     size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0])
     if n and size == 0:
         raise ValueError("offsets must start at 0 and give every polygon 3 points or more")
-    scratch = np.empty(size, dtype=np.uint8)
+    scratch = scratch_bytes(size)
     v = ffi.new("ht_view *")
     v.eye, v.basis = eye, basis
     v.near, v.ax, v.bx, v.ay, v.by = scalars
@@ -572,7 +633,7 @@ def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarra
     if len(offsets) != n + 1:
         raise ValueError(f"offsets: expected {n + 1} values, got {len(offsets)}")
     size = lib.ht_coplanar_scratch_size(n)
-    scratch = np.empty(size, dtype=np.uint8)
+    scratch = scratch_bytes(size)
     shared = ffi.new("int64_t *")
     status = lib.ht_share_coplanar_planes(
         ffi.from_buffer("double[]", planes, require_writable=True), ffi.from_buffer("double[]", xy),
@@ -603,7 +664,7 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     size = lib.ht_back_faces_scratch_size(n, xyz.shape[0])
     if size == 0:
         raise ValueError(f"{n} polygons or {xyz.shape[0]} vertices out of the kernel's range")
-    scratch = np.empty(size, dtype=np.uint8)
+    scratch = scratch_bytes(size)
     keep_alive = []
     s = ffi.new("ht_back_faces_input *")
     s.n_polygons = n

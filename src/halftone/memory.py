@@ -67,6 +67,9 @@ def peak_memory_bytes(scene_dict: dict, options=None) -> int:
     from halftone.render import render
     from halftone.scene import parse_scene
 
+    from halftone.kernel import release_scratch
+
+    release_scratch()  # (else scratch kept from an earlier render goes uncounted)
     gc.collect()
     started = not tracemalloc.is_tracing()
     if started:

@@ -239,17 +239,15 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     # room for a record per pixel, which a result kept would keep whole.
     if len(screen.source_index) == scene.n_polygons:
         ids = kernel_ids
-        scene_entries, scene_segments, scene_fragments = entries.copy(), segments.copy(), fragments.copy()
+        scene_entries = entries.copy()
+        scene_segments, scene_fragments = kernel.copy_records(segments), kernel.copy_records(fragments)
     else:
         lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
-        ids = np.take(lookup, kernel_ids.astype(np.intp))  # -1 takes the last
+        ids = np.take(lookup, kernel_ids, mode="wrap")  # -1 takes the last
         scene_entries = entries.copy()
-        scene_entries[:, 4] = lookup[entries[:, 4]]
-        scene_segments = segments.copy()
-        scene_segments["left"] = lookup[segments["left"]]
-        scene_segments["right"] = lookup[segments["right"]]
-        scene_fragments = fragments.copy()
-        scene_fragments["polygon"] = lookup[fragments["polygon"]]
+        scene_entries[:, 4] = np.take(lookup, entries[:, 4], mode="wrap")
+        scene_segments = kernel.renumbered(segments, ("left", "right"), lookup)
+        scene_fragments = kernel.renumbered(fragments, ("polygon",), lookup)
     times["shade"] = time.perf_counter() - t
 
     stats = {
