@@ -28,8 +28,17 @@ typedef struct surface {
     double area;          /* twice its area, both in units of 2^scale        */
     int32_t ok;           /* still a candidate                                */
     int32_t scale;        /* its first face's size's power of two            */
+    int32_t part;         /* its number among the candidates (the threads' parts) */
     double inverse;       /* 2^-scale                                         */
 } surface;
+
+/* What one thread finds of a surface from its faces: their box, and
+ * whether they keep it a candidate (min and max, and "and", give the same
+ * answers merged in any order). */
+typedef struct surface_part {
+    double lo[3], hi[3];
+    int32_t ok;
+} surface_part;
 
 typedef struct edge_record {
     int32_t high;       /* the higher point */
@@ -50,12 +59,16 @@ static size_t table_slots(size_t n_vertices)
     return pow2_at_least(n_vertices + n_vertices / 3 + 1);
 }
 
-size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices)
+size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_t threads)
 {
-    if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX)
+    if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX
+        || threads < 1 || threads > HT_MAX_THREADS)
         return 0;
     const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
     return n * sizeof(surface)                          /* per surface (at most n)    */
+         + (size_t)threads * n * sizeof(surface_part)   /* each thread's share of them */
+         + nv * sizeof(double)                          /* the faces' volume terms     */
+         + n * sizeof(double)                           /* and their areas             */
          + nv * sizeof(int32_t)                         /* welded point of each vertex */
          + table_slots(nv) * sizeof(int32_t)            /* vertex table, then edges' starts */
          + nv * sizeof(edge_record)                     /* edges by their lower point  */
@@ -301,9 +314,10 @@ static void cross3(const double *a, const double *b, double *out)
 
 /* Twice the fan normal of face f, by its vertex order, from points relative
  * to `origin` and scaled by `inverse`, a power of two (and, when `volume` is
- * given, adds six times the signed volume its fan spans with the origin).
- * The scaling is exact, and keeps a volume, a product of three coordinates,
- * in range for a surface of any size. */
+ * given, six times the signed volume each triangle of its fan spans with the
+ * origin, into volume[0 .. e - b - 2)).  The scaling is exact, and keeps a
+ * volume, a product of three coordinates, in range for a surface of any
+ * size. */
 static void fan(const double *xyz, int64_t b, int64_t e, const double *origin, double inverse,
                 double *normal, double *volume)
 {
@@ -320,10 +334,69 @@ static void fan(const double *xyz, int64_t b, int64_t e, const double *origin, d
         if (volume) {
             double c[3];
             cross3(p1, p2, c);
-            *volume += dot3(p0, c);
+            volume[i - b - 2] = dot3(p0, c);
         }
         memcpy(p1, p2, sizeof p1);
     }
+}
+
+/* One thread's faces of the pass over each face (below). */
+typedef struct face_pass {
+    const ht_back_faces_input *in;
+    const int32_t *surface_of;
+    const surface *surfaces;   /* read only: their origins, scales, candidacy */
+    int32_t n_candidates;
+    surface_part *part;        /* [n_candidates]: this thread's own */
+    double *volume_terms;      /* face f's fan triangles from offsets[f] - 2 f */
+    double *areas;             /* [n] */
+    uint8_t *bad;              /* [n]: read, then each face's facing */
+    int64_t f_begin, f_end;
+} face_pass;
+
+/* Faces f_begin .. f_end - 1 of candidate surfaces: whether each is in
+ * front of the near plane, the box of its vertices, its volume terms and
+ * area, and which way it looks, for either orientation of its surface (into
+ * its byte of `bad`, which has been read).  A surface found no candidate is
+ * passed by for the rest of the faces here: nothing more of it matters. */
+static void *face_pass_run(void *arg)
+{
+    face_pass *fp = arg;
+    const ht_back_faces_input *in = fp->in;
+    const double *xyz = in->xyz;
+    const int64_t *offsets = in->offsets;
+    for (int32_t k = 0; k < fp->n_candidates; k++) {
+        surface_part *p = &fp->part[k];
+        p->ok = 1;
+        for (int d = 0; d < 3; d++) {
+            p->lo[d] = INFINITY;
+            p->hi[d] = -INFINITY;
+        }
+    }
+    double normal[3];
+    for (int64_t f = fp->f_begin; f < fp->f_end; f++) {
+        const surface *s = &fp->surfaces[fp->surface_of[f]];
+        if (!s->ok) continue;
+        surface_part *p = &fp->part[s->part];
+        if (!p->ok) continue;
+        for (int64_t i = offsets[f]; i < offsets[f + 1]; i++) {
+            const double *q = xyz + 3 * i;
+            const double rel[3] = {q[0] - in->eye[0], q[1] - in->eye[1], q[2] - in->eye[2]};
+            if (!(dot3(rel, in->forward) > in->near)) p->ok = 0;
+            for (int d = 0; d < 3; d++) {
+                if (q[d] < p->lo[d]) p->lo[d] = q[d];
+                if (q[d] > p->hi[d]) p->hi[d] = q[d];
+            }
+        }
+        fan(xyz, offsets[f], offsets[f + 1], s->origin, s->inverse, normal,
+            fp->volume_terms + offsets[f] - 2 * f);
+        fp->areas[f] = length3(normal);
+        const double *p0 = xyz + 3 * offsets[f];
+        fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
+        double ray[3];
+        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
+        fp->bad[f] = (uint8_t)facing(normal, ray);
+    }
+    return NULL;
 }
 
 int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
@@ -331,7 +404,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
 {
     if (!in || !hidden || !n_hidden || !in->xyz || !in->offsets) return HT_ERR_ARGUMENT;
     const int64_t n = in->n_polygons, nv = in->n_vertices;
-    const size_t need = ht_back_faces_scratch_size(n, nv);
+    const size_t need = ht_back_faces_scratch_size(n, nv, in->threads < 1 ? 1 : in->threads);
     if (need == 0) return HT_ERR_ARGUMENT;
     if (!scratch || scratch_size < need) return HT_ERR_SCRATCH;
     if (in->offsets[0] != 0 || in->offsets[n] != nv) return HT_ERR_OFFSETS;
@@ -349,6 +422,12 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     char *at = scratch;
     surface *surfaces = (surface *)at;  /* doubles first: aligned */
     at += (size_t)n * sizeof(surface);
+    surface_part *parts = (surface_part *)at;
+    at += (size_t)(in->threads < 1 ? 1 : in->threads) * (size_t)n * sizeof(surface_part);
+    double *volume_terms = (double *)at;  /* (nv - 2 n of them) */
+    at += (size_t)nv * sizeof(double);
+    double *areas = (double *)at;
+    at += (size_t)n * sizeof(double);
     int32_t *point = (int32_t *)at;
     at += (size_t)nv * sizeof(int32_t);
     int32_t *table = (int32_t *)at;
@@ -405,36 +484,58 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         }
     }
     /* Each surface: closed, opaque, in front of the near plane, its box,
-     * its volume (whose sign says which way its faces point) and its area,
-     * in one pass.  In front of the near plane puts the eye outside it too:
-     * a surface round the eye would pass behind it as well, and so would
-     * one of its vertices.  The volume is taken from a point on the surface,
-     * so its rounding is that of the surface's size, not of its distance
-     * from the world's origin. */
-    double normal[3];
-    for (int64_t f = 0; f < n; f++) {
-        surface *s = &surfaces[surface_of[f]];
-        if (bad[f] || (in->opaque && !in->opaque[f])) s->ok = 0;
-        if (!s->ok) continue;  /* nothing more of it matters */
-        for (int64_t i = offsets[f]; i < offsets[f + 1]; i++) {
-            const double *p = xyz + 3 * i;
-            const double rel[3] = {p[0] - in->eye[0], p[1] - in->eye[1], p[2] - in->eye[2]};
-            if (!(dot3(rel, in->forward) > in->near)) s->ok = 0;
+     * its volume (whose sign says which way its faces point) and its area.
+     * In front of the near plane puts the eye outside it too: a surface
+     * round the eye would pass behind it as well, and so would one of its
+     * vertices.  The volume is taken from a point on the surface, so its
+     * rounding is that of the surface's size, not of its distance from the
+     * world's origin.  The faces are shared among the threads, each finding
+     * its part of each surface and each face's terms; the terms are then
+     * summed in the faces' order, so the sums are the same bits on any
+     * number of threads. */
+    /* Surfaces with a face that is bad (or not opaque) are out: the others
+     * are numbered for the threads' parts of them (a mesh is one). */
+    for (int64_t f = 0; f < n; f++)
+        if (bad[f] || (in->opaque && !in->opaque[f])) surfaces[surface_of[f]].ok = 0;
+    int32_t n_candidates = 0;
+    for (int32_t k = 0; k < n_surfaces; k++) surfaces[k].part = surfaces[k].ok ? n_candidates++ : -1;
+    if (n_candidates == 0) return HT_OK;  /* nothing hidden */
+    face_pass passes[HT_MAX_THREADS];
+    const int32_t threads = in->threads < 1 ? 1 : in->threads;
+    for (int32_t t = 0; t < threads; t++) {
+        face_pass *fp = &passes[t];
+        fp->in = in;
+        fp->surface_of = surface_of;
+        fp->surfaces = surfaces;
+        fp->n_candidates = n_candidates;
+        /* (n apart, not n_candidates: a mesh's one part on each thread, side
+         * by side, would pass its cache line between the cores at every face) */
+        fp->part = parts + (size_t)t * (size_t)n;
+        fp->volume_terms = volume_terms;
+        fp->areas = areas;
+        fp->bad = bad;
+        fp->f_begin = n * t / threads;  /* (n <= INT32_MAX: no overflow) */
+        fp->f_end = n * (t + 1) / threads;
+    }
+    ht__run_threads(threads, face_pass_run, passes, sizeof passes[0]);
+    for (int32_t k = 0; k < n_surfaces; k++) {
+        surface *s = &surfaces[k];
+        if (!s->ok) continue;
+        for (int32_t t = 0; t < threads; t++) {
+            const surface_part *p = &passes[t].part[s->part];
+            s->ok &= p->ok;
             for (int d = 0; d < 3; d++) {
-                if (p[d] < s->lo[d]) s->lo[d] = p[d];
-                if (p[d] > s->hi[d]) s->hi[d] = p[d];
+                s->lo[d] = ht__fmin(s->lo[d], p->lo[d]);
+                s->hi[d] = ht__fmax(s->hi[d], p->hi[d]);
             }
         }
-        fan(xyz, offsets[f], offsets[f + 1], s->origin, s->inverse, normal, &s->volume);
-        s->area += length3(normal);
-        /* Which way the face looks, for either orientation of its surface,
-         * while its vertices are at hand; bad[f] has been read, and its
-         * byte keeps this for the last pass instead */
-        const double *p0 = xyz + 3 * offsets[f];
-        fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
-        double ray[3];
-        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
-        bad[f] = (uint8_t)facing(normal, ray);
+    }
+    for (int64_t f = 0; f < n; f++) {
+        surface *s = &surfaces[surface_of[f]];
+        if (!s->ok) continue;
+        const double *term = volume_terms + offsets[f] - 2 * f;
+        for (int64_t i = 0; i < offsets[f + 1] - offsets[f] - 2; i++) s->volume += term[i];
+        s->area += areas[f];
     }
     /* Too thin to trust: its mean thickness (volume over area) under
      * in->thickness of its size.  Faces back to back are a tie, not one in

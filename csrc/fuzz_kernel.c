@@ -378,21 +378,36 @@ static void shade_made_up(reader *r)
 /* ht_hidden_back_faces on the polygons lifted to 3-D (offsets as they are,
  * corrupt or not), and on tetrahedra sharing the input's points, some faces
  * flipped, so that closed surfaces are met too. */
-static void check_back_faces(const ht_back_faces_input *in)
+static void check_back_faces(const ht_back_faces_input *given, int32_t threads)
 {
-    const size_t size = ht_back_faces_scratch_size(in->n_polygons, in->n_vertices);
+    ht_back_faces_input in = *given;
+    in.threads = threads;
+    const size_t size = ht_back_faces_scratch_size(in.n_polygons, in.n_vertices, threads);
     if (size == 0) return;
     void *scratch = xmalloc(size);
-    uint8_t *hidden = xmalloc((size_t)in->n_polygons + 1);
+    uint8_t *hidden = xmalloc((size_t)in.n_polygons + 1);
     int64_t count = -1;
-    const int status = ht_hidden_back_faces(in, scratch, size, hidden, &count);
+    const int status = ht_hidden_back_faces(&in, scratch, size, hidden, &count);
     if (status < HT_OK || status > HT_ERR_TILING) fail("ht_hidden_back_faces: status out of range");
     if (status == HT_OK) {
         int64_t marked = 0;
-        for (int64_t k = 0; k < in->n_polygons; k++) marked += hidden[k] != 0;
+        for (int64_t k = 0; k < in.n_polygons; k++) marked += hidden[k] != 0;
         if (marked != count) fail("ht_hidden_back_faces: count disagrees with the flags");
+        if (threads > 1) {  /* the same faces as on one thread */
+            in.threads = 1;
+            const size_t one = ht_back_faces_scratch_size(in.n_polygons, in.n_vertices, 1);
+            void *scratch1 = xmalloc(one);
+            uint8_t *hidden1 = xmalloc((size_t)in.n_polygons + 1);
+            int64_t count1 = -1;
+            if (ht_hidden_back_faces(&in, scratch1, one, hidden1, &count1) != HT_OK || count1 != count
+                || memcmp(hidden, hidden1, (size_t)in.n_polygons) != 0)
+                fail("ht_hidden_back_faces: another answer on one thread");
+            free(hidden1);
+            free(scratch1);
+            in.threads = threads;
+        }
     }
-    if (size > 1 && ht_hidden_back_faces(in, scratch, size - 1, hidden, &count) != HT_ERR_SCRATCH)
+    if (size > 1 && ht_hidden_back_faces(&in, scratch, size - 1, hidden, &count) != HT_ERR_SCRATCH)
         fail("ht_hidden_back_faces took too little scratch");
     free(hidden);
     free(scratch);
@@ -421,7 +436,8 @@ static void back_faces(reader *r, const double *xy, const int64_t *offsets, int6
     in.n_vertices = nv;
     in.xyz = xyz;
     in.offsets = offsets;
-    check_back_faces(&in);
+    const int32_t threads = 1 + (int32_t)(take(r, 1) % 4);  /* the faces shared among 1 to 4 */
+    check_back_faces(&in, threads);
     free(xyz);
 
     /* Tetrahedra: four points each from the input, faces outward or flipped */
@@ -452,7 +468,7 @@ static void back_faces(reader *r, const double *xy, const int64_t *offsets, int6
     in.xyz = &corners[0][0];
     in.offsets = tetra_offsets;
     in.opaque = take(r, 1) % 2 ? opaque : NULL;
-    check_back_faces(&in);
+    check_back_faces(&in, threads);
 }
 
 /* ht_share_coplanar_planes on a copy of the planes: in bounds, and every
@@ -482,6 +498,43 @@ static void share_planes(const double *xy, const int64_t *offsets, int64_t n, in
         fail("ht_share_coplanar_planes took too little scratch");
     free(scratch);
     free(copy);
+}
+
+/* Output arrays for ht_project, each an exact-size malloc. */
+static void new_projection(ht_projection *out, int64_t n, int64_t capacity)
+{
+    memset(out, 0, sizeof *out);
+    out->xy = xmalloc((size_t)capacity * 2 * sizeof *out->xy);
+    out->xy_capacity = capacity;
+    out->offsets = xmalloc((size_t)(n + 1) * sizeof *out->offsets);
+    out->planes = xmalloc((size_t)n * 3 * sizeof *out->planes);
+    out->normals = xmalloc((size_t)n * 3 * sizeof *out->normals);
+    out->h = xmalloc((size_t)n * sizeof *out->h);
+    out->source = xmalloc((size_t)n * sizeof *out->source);
+}
+
+static void free_projection(ht_projection *out)
+{
+    free(out->source);
+    free(out->h);
+    free(out->normals);
+    free(out->planes);
+    free(out->offsets);
+    free(out->xy);
+}
+
+/* Two projections' counts and kept arrays, bit for bit. */
+static int same_projection(const ht_projection *a, const ht_projection *b)
+{
+    const size_t n = (size_t)a->n_polygons, nv = (size_t)a->n_vertices;
+    return a->n_polygons == b->n_polygons && a->n_vertices == b->n_vertices && a->dropped == b->dropped
+        && a->culled_behind == b->culled_behind && a->culled_outside == b->culled_outside
+        && a->culled_hidden == b->culled_hidden
+        && !memcmp(a->offsets, b->offsets, (n + 1) * sizeof *a->offsets)
+        && !memcmp(a->xy, b->xy, nv * 2 * sizeof *a->xy)
+        && !memcmp(a->planes, b->planes, n * 3 * sizeof *a->planes)
+        && !memcmp(a->normals, b->normals, n * 3 * sizeof *a->normals)
+        && !memcmp(a->h, b->h, n * sizeof *a->h) && !memcmp(a->source, b->source, n * sizeof *a->source);
 }
 
 /* ht_project on the polygons lifted to 3-D, from any camera: what it
@@ -517,23 +570,19 @@ static void project_polygons(reader *r, const double *xy, const int64_t *offsets
     }
     uint8_t *hidden = xmalloc((size_t)n + 1);
     for (int64_t k = 0; k < n; k++) hidden[k] = take(r, 1) % 5 == 0;
-    const size_t size = ht_project_scratch_size(offsets, n, nv);
+    const int32_t threads = 1 + (int32_t)(take(r, 1) % 4);  /* shared among 1 to 4 */
+    const size_t size = ht_project_scratch_size(offsets, n, nv, threads);
     const uint8_t room = (uint8_t)take(r, 1);
     const int64_t capacity = room % 4 == 1 ? (int64_t)(room >> 2) : 2 * nv + 2;  /* sometimes too little */
     ht_projection out;
-    memset(&out, 0, sizeof out);
-    out.xy = xmalloc((size_t)capacity * 2 * sizeof *out.xy);
-    out.xy_capacity = capacity;
-    out.offsets = xmalloc((size_t)(n + 1) * sizeof *out.offsets);
-    out.planes = xmalloc((size_t)n * 3 * sizeof *out.planes);
-    out.normals = xmalloc((size_t)n * 3 * sizeof *out.normals);
-    out.h = xmalloc((size_t)n * sizeof *out.h);
-    out.source = xmalloc((size_t)n * sizeof *out.source);
+    new_projection(&out, n, capacity);
     void *scratch = xmalloc(size);
     const uint8_t *flags = take(r, 1) % 2 ? hidden : NULL;
-    const int status = ht_project(points, nv, offsets, n, flags, &view, scratch, size, &out);
+    const int status = ht_project(points, nv, offsets, n, flags, &view, threads, scratch, size, &out);
     if (status < HT_OK || status > HT_ERR_TILING) fail("ht_project: status out of range");
     if (size == 0 && status == HT_OK && n > 0) fail("ht_project accepted offsets ht_project_scratch_size refused");
+    if (status == HT_ERR_CAPACITY && capacity >= 2 * nv + 2)
+        fail("ht_project: room for twice the points did not suffice");
     if (status == HT_OK) {
         if (out.n_polygons + out.dropped + out.culled_behind + out.culled_outside + out.culled_hidden != n)
             fail("ht_project: polygons kept and left out do not add up");
@@ -547,17 +596,23 @@ static void project_polygons(reader *r, const double *xy, const int64_t *offsets
             for (int d = 0; d < 3; d++)
                 if (!isfinite(out.planes[3 * k + d])) fail("ht_project: a plane not finite");
         }
+        if (threads > 1) {  /* the same output as on one thread */
+            const size_t one_size = ht_project_scratch_size(offsets, n, nv, 1);
+            void *one_scratch = xmalloc(one_size);
+            ht_projection one;
+            new_projection(&one, n, capacity);
+            if (ht_project(points, nv, offsets, n, flags, &view, 1, one_scratch, one_size, &one) != HT_OK
+                || !same_projection(&out, &one))
+                fail("ht_project: another output on one thread");
+            free_projection(&one);
+            free(one_scratch);
+        }
     }
     if (size > 1 && status != HT_ERR_NONFINITE
-        && ht_project(points, nv, offsets, n, flags, &view, scratch, size - 1, &out) != HT_ERR_SCRATCH)
+        && ht_project(points, nv, offsets, n, flags, &view, threads, scratch, size - 1, &out) != HT_ERR_SCRATCH)
         fail("ht_project took too little scratch");
     free(scratch);
-    free(out.source);
-    free(out.h);
-    free(out.normals);
-    free(out.planes);
-    free(out.offsets);
-    free(out.xy);
+    free_projection(&out);
     free(hidden);
     free(points);
 }

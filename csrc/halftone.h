@@ -302,10 +302,13 @@ typedef struct ht_back_faces_input {
                                   under this fraction of its box's diagonal
                                   is flat (faces back to back): left whole */
     int32_t perspective;       /* 1: rays from the eye; 0: along forward    */
+    int32_t threads;           /* 1 .. 64 (0: one) to share the faces among;
+                                  the answer is the same on any number       */
 } ht_back_faces_input;
 
-/* Bytes of scratch ht_hidden_back_faces needs; 0 when out of range. */
-size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices);
+/* Bytes of scratch ht_hidden_back_faces needs on `threads` threads (1 ..
+ * 64); 0 when out of range. */
+size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_t threads);
 
 /* hidden[k] = 1 where polygon k is a back face of a closed, consistently
  * oriented, opaque surface wholly in front of the near plane with the eye
@@ -343,16 +346,21 @@ typedef struct ht_projection {
     int64_t culled_hidden;     /* marked hidden by the caller               */
 } ht_projection;
 
-/* Bytes of scratch ht_project needs for these polygons; 0 when offsets do
- * not run from 0 to n_vertices or a polygon has under 3 points. */
-size_t ht_project_scratch_size(const int64_t *offsets, int64_t n_polygons, int64_t n_vertices);
+/* Bytes of scratch ht_project needs for these polygons on `threads`
+ * threads (1 .. 64); 0 when offsets do not run from 0 to n_vertices, a
+ * polygon has under 3 points, or threads is out of range. */
+size_t ht_project_scratch_size(const int64_t *offsets, int64_t n_polygons, int64_t n_vertices,
+                               int32_t threads);
 
 /* World polygons (points [n_vertices][3], offsets as for ht_polygons) to
  * screen polygons with depth planes, leaving out those marked in hidden
  * (NULL: none), those behind the near plane, off the image or with no area,
- * and cutting those that cross the near plane (project.c). */
+ * and cutting those that cross the near plane (project.c).  The polygons
+ * are shared among `threads` (1 .. 64), with the same output on any number;
+ * but on more than one, each has its part of xy_capacity, and room for
+ * twice the points always suffices where room for the points may not. */
 int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets, int64_t n_polygons,
-               const uint8_t *hidden, const ht_view *view,
+               const uint8_t *hidden, const ht_view *view, int32_t threads,
                void *scratch, size_t scratch_size, ht_projection *out);
 
 /* Bytes of scratch ht_share_coplanar_planes needs; 0 when out of range. */

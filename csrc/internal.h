@@ -128,6 +128,15 @@ static inline int ht__holds_a_pixel_centre(const double *bb, int32_t width, int3
  * KiB).  0 on success, as pthread_create. */
 int ht__start_thread(pthread_t *id, void *(*run)(void *), void *arg);
 
+/* The most threads any kernel function is given (its checks refuse more). */
+#define HT_MAX_THREADS 64
+
+/* run(args + t * arg_size) for t = 0 .. threads - 1: the first here, the
+ * others each on a thread of its own, and back when all are done.  One that
+ * gets no thread runs here after the first, so the work is done either
+ * way, only later. */
+void ht__run_threads(int32_t threads, void *(*run)(void *), void *args, size_t arg_size);
+
 /* Anti-aliasing of one complex pixel (coverage.c). */
 #define HT_AA_EXACT_FALLBACK 4       /* 16 x 16 samples where exact has no room */
 #define HT_AA_MAX_LINES 128

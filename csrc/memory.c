@@ -61,3 +61,18 @@ int ht__start_thread(pthread_t *id, void *(*run)(void *), void *arg)
     pthread_attr_destroy(&attr);
     return status;
 }
+
+void ht__run_threads(int32_t threads, void *(*run)(void *), void *args, size_t arg_size)
+{
+    pthread_t ids[HT_MAX_THREADS];
+    int started[HT_MAX_THREADS] = {0};
+    char *at = args;
+    if (threads > HT_MAX_THREADS) threads = HT_MAX_THREADS;
+    for (int32_t t = 1; t < threads; t++)
+        started[t] = ht__start_thread(&ids[t], run, at + (size_t)t * arg_size) == 0;
+    run(at);
+    for (int32_t t = 1; t < threads; t++) {
+        if (started[t]) pthread_join(ids[t], NULL);
+        else run(at + (size_t)t * arg_size);  /* no thread to be had: here */
+    }
+}

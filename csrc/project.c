@@ -185,45 +185,75 @@ static int64_t longest_polygon(const int64_t *offsets, int64_t n_polygons, int64
 /* The polygon in view space, and cut at the near plane (3m/2 + 1 points). */
 static size_t scratch_bytes(int64_t longest)
 {
-    return (size_t)(longest + longest + longest / 2 + 2) * 3 * sizeof(double);
+    /* (rounded up to whole cache lines, and two: each thread writes its
+     * own all the time, and a line two threads wrote in turn would pass
+     * from one core to the other at every polygon) */
+    const size_t bytes = (size_t)(longest + longest + longest / 2 + 2) * 3 * sizeof(double);
+    return (bytes + 127) & ~(size_t)127;
 }
 
-size_t ht_project_scratch_size(const int64_t *offsets, int64_t n_polygons, int64_t n_vertices)
+size_t ht_project_scratch_size(const int64_t *offsets, int64_t n_polygons, int64_t n_vertices,
+                               int32_t threads)
 {
+    if (threads < 1 || threads > HT_MAX_THREADS) return 0;
     const int64_t longest = longest_polygon(offsets, n_polygons, n_vertices);
-    return longest < 0 ? 0 : scratch_bytes(longest);
+    return longest < 0 ? 0 : (size_t)threads * scratch_bytes(longest);
 }
 
-int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets, int64_t n_polygons,
-               const uint8_t *hidden, const ht_view *view,
-               void *scratch, size_t scratch_size, ht_projection *out)
+/* slack x part / whole, rounded down (0 <= part <= whole, slack >= 0), in
+ * floating point: the product can pass 2^63.  It grows with part, so the
+ * regions it starts follow one another. */
+static int64_t share_of(int64_t slack, int64_t part, int64_t whole)
 {
-    if (!view || !out || n_polygons < 0 || (n_vertices > 0 && !points))
-        return HT_ERR_ARGUMENT;
-    const int64_t longest = longest_polygon(offsets, n_polygons, n_vertices);
-    if (longest < 0) return HT_ERR_OFFSETS;
-    if (!scratch || scratch_size < scratch_bytes(longest))
-        return HT_ERR_SCRATCH;
-    if (!out->offsets || (n_polygons > 0 && !(out->planes && out->normals && out->h && out->source))
-        || out->xy_capacity < 0 || (out->xy_capacity > 0 && !out->xy))
-        return HT_ERR_ARGUMENT;
-    if (!ht__all_finite(points, 3 * n_vertices)) return HT_ERR_NONFINITE;
+    if (whole == 0) return 0;
+    const double share = floor((double)slack * ((double)part / (double)whole));
+    return share < (double)slack ? (int64_t)share : slack;
+}
 
-    double *in_view = scratch;                 /* [longest][3]           */
-    double *cut = in_view + 3 * longest;       /* [3 longest / 2 + 2][3] */
+/* One thread's share of ht_project: polygons k_begin .. k_end - 1, the
+ * ones kept written from polygon slot k_begin and point xy_begin on, each
+ * one's offset (its end) counted from xy_begin. */
+typedef struct project_share {
+    const double *points;
+    const int64_t *offsets;
+    const uint8_t *hidden;
+    const ht_view *view;
+    double *scratch;           /* scratch_bytes(longest) of its own */
+    int64_t longest;
+    ht_projection *out;
+    int64_t k_begin, k_end, xy_begin, xy_end;
+    int64_t n, nv;             /* kept: polygons and points */
+    int64_t dropped, culled_behind, culled_outside, culled_hidden;
+    int status;
+} project_share;
+
+static void *project_run(void *arg)
+{
+    project_share *ps = arg;
+    const ht_view *view = ps->view;
+    ht_projection *out = ps->out;
+    double *in_view = ps->scratch;                 /* [longest][3]           */
+    double *cut = in_view + 3 * ps->longest;       /* [3 longest / 2 + 2][3] */
 
     const double *e = view->eye, *r = view->basis, *u = view->basis + 3, *f = view->basis + 6;
     const double near = view->near, W = view->width, H = view->height;
-    int64_t n = 0, nv = 0;
-    out->dropped = out->culled_behind = out->culled_outside = out->culled_hidden = 0;
-    out->offsets[0] = 0;
-    for (int64_t k = 0; k < n_polygons; k++) {
-        if (hidden && hidden[k]) {
-            out->culled_hidden++;
+    const int64_t room = ps->xy_end - ps->xy_begin;
+    int64_t n = ps->k_begin, nv = 0;  /* the next slot, the points so far */
+    const int64_t first = ps->offsets[ps->k_begin], end = ps->offsets[ps->k_end];
+    /* Its polygons' points (all of a polygon's, hidden or not) checked
+     * before any is used: the threads check every point once between them. */
+    if (!ht__all_finite(ps->points + 3 * first, 3 * (end - first))) {
+        ps->status = HT_ERR_NONFINITE;
+        return NULL;
+    }
+    ps->status = HT_OK;
+    for (int64_t k = ps->k_begin; k < ps->k_end; k++) {
+        if (ps->hidden && ps->hidden[k]) {
+            ps->culled_hidden++;
             continue;
         }
-        int64_t m = offsets[k + 1] - offsets[k];
-        const double *world = points + 3 * offsets[k];
+        int64_t m = ps->offsets[k + 1] - ps->offsets[k];
+        const double *world = ps->points + 3 * ps->offsets[k];
         double *p = in_view;
         double z_min = INFINITY, z_max = -INFINITY;
         for (int64_t j = 0; j < m; j++) {
@@ -237,14 +267,14 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
             z_max = ht__fmax(z_max, v[2]);
         }
         if (z_max <= near) {  /* seen only where zv > near */
-            out->culled_behind++;
+            ps->culled_behind++;
             continue;
         }
         if (z_min < near) {
             m = clip_near(p, m, near, cut);
             p = cut;
             if (m < 3) {
-                out->culled_behind++;
+                ps->culled_behind++;
                 continue;
             }
         }
@@ -257,12 +287,15 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
                                                  + near_point[2] * near_point[2])
                 : fabs(unit[2]) <= EDGE_ON_SINE;
         if (flat) {
-            out->dropped++;
+            ps->dropped++;
             continue;
         }
 
-        if (nv + m > out->xy_capacity) return HT_ERR_CAPACITY;
-        double *xy = out->xy + 2 * nv;
+        if (nv + m > room) {
+            ps->status = HT_ERR_CAPACITY;
+            return NULL;
+        }
+        double *xy = out->xy + 2 * (ps->xy_begin + nv);
         double x_min = INFINITY, x_max = -INFINITY, y_min = INFINITY, y_max = -INFINITY;
         for (int64_t j = 0; j < m; j++) {
             const double *v = p + 3 * j;
@@ -275,7 +308,7 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
             y_min = ht__fmin(y_min, sy), y_max = ht__fmax(y_max, sy);
         }
         if (x_max < 0 || x_min > W || y_max < 0 || y_min > H) {  /* never seen */
-            out->culled_outside++;
+            ps->culled_outside++;
             continue;
         }
 
@@ -291,7 +324,7 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
         plane[1] = kq * view->ay;
         plane[2] = k0 + kp * view->bx + kq * view->by;
         if (!(isfinite(plane[0]) && isfinite(plane[1]) && isfinite(plane[2]))) {
-            out->dropped++;  /* so nearly edge-on that its key overflowed */
+            ps->dropped++;  /* so nearly edge-on that its key overflowed */
             continue;
         }
         memcpy(out->normals + 3 * n, unit, sizeof unit);
@@ -299,6 +332,89 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
         out->source[n] = k;
         nv += m;
         out->offsets[++n] = nv;
+    }
+    ps->n = n - ps->k_begin;
+    ps->nv = nv;
+    return NULL;
+}
+
+int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets, int64_t n_polygons,
+               const uint8_t *hidden, const ht_view *view, int32_t threads,
+               void *scratch, size_t scratch_size, ht_projection *out)
+{
+    if (!view || !out || n_polygons < 0 || (n_vertices > 0 && !points) || threads < 1
+        || threads > HT_MAX_THREADS)
+        return HT_ERR_ARGUMENT;
+    const int64_t longest = longest_polygon(offsets, n_polygons, n_vertices);
+    if (longest < 0) return HT_ERR_OFFSETS;
+    if (!scratch || scratch_size < (size_t)threads * scratch_bytes(longest))
+        return HT_ERR_SCRATCH;
+    if (!out->offsets || (n_polygons > 0 && !(out->planes && out->normals && out->h && out->source))
+        || out->xy_capacity < 0 || (out->xy_capacity > 0 && !out->xy))
+        return HT_ERR_ARGUMENT;
+    /* The polygons are shared among the threads in runs holding equal
+     * counts of polygons not hidden (a closed surface's back faces, skipped
+     * at once, come in runs of their own).  Each thread's points go to a
+     * region of xy of its own: its polygons' points and a share of the room
+     * beyond them in proportion, so that with room for twice the points (the
+     * caller's second try) each has room for its polygons cut at the near
+     * plane.  With less room than points, one thread, which has all of it. */
+    const int64_t slack = out->xy_capacity - n_vertices;
+    if (slack < 0) threads = 1;
+    int64_t to_do = n_polygons;
+    if (hidden && threads > 1) {
+        to_do = 0;
+        for (int64_t k = 0; k < n_polygons; k++) to_do += !hidden[k];
+    }
+    project_share shares[HT_MAX_THREADS];
+    int64_t k = 0, done = 0;  /* the next polygon; those not hidden before it */
+    for (int32_t t = 0; t < threads; t++) {
+        project_share *ps = &shares[t];
+        memset(ps, 0, sizeof *ps);
+        ps->points = points;
+        ps->offsets = offsets;
+        ps->hidden = hidden;
+        ps->view = view;
+        ps->scratch = (double *)((char *)scratch + (size_t)t * scratch_bytes(longest));
+        ps->longest = longest;
+        ps->out = out;
+        ps->k_begin = k;
+        /* (to_do * (t + 1) / threads without overflow) */
+        const int64_t until = to_do / threads * (t + 1) + to_do % threads * (t + 1) / threads;
+        if (t + 1 == threads) k = n_polygons;
+        for (; k < n_polygons && done < until; k++) done += !(hidden && hidden[k]);
+        ps->k_end = k;
+        ps->xy_begin = t == 0 ? 0 : offsets[ps->k_begin] + share_of(slack, offsets[ps->k_begin], n_vertices);
+    }
+    for (int32_t t = 0; t < threads; t++)
+        shares[t].xy_end = t + 1 < threads ? shares[t + 1].xy_begin : out->xy_capacity;
+    out->offsets[0] = 0;
+    ht__run_threads(threads, project_run, shares, sizeof shares[0]);
+
+    /* The threads' polygons moved up behind the first's, in order, and their
+     * offsets counted from the start. */
+    int64_t n = 0, nv = 0;
+    out->dropped = out->culled_behind = out->culled_outside = out->culled_hidden = 0;
+    for (int32_t t = 0; t < threads; t++)  /* (a point not finite, first: as on one thread) */
+        if (shares[t].status == HT_ERR_NONFINITE) return HT_ERR_NONFINITE;
+    for (int32_t t = 0; t < threads; t++) {
+        const project_share *ps = &shares[t];
+        if (ps->status != HT_OK) return ps->status;
+        if (t > 0 && ps->n > 0) {
+            const size_t moved = (size_t)ps->n;
+            memmove(out->planes + 3 * n, out->planes + 3 * ps->k_begin, 3 * moved * sizeof(double));
+            memmove(out->normals + 3 * n, out->normals + 3 * ps->k_begin, 3 * moved * sizeof(double));
+            memmove(out->h + n, out->h + ps->k_begin, moved * sizeof(double));
+            memmove(out->source + n, out->source + ps->k_begin, moved * sizeof(int64_t));
+            memmove(out->xy + 2 * nv, out->xy + 2 * ps->xy_begin, 2 * (size_t)ps->nv * sizeof(double));
+            for (int64_t i = 1; i <= ps->n; i++) out->offsets[n + i] = nv + out->offsets[ps->k_begin + i];
+        }
+        n += ps->n;
+        nv += ps->nv;
+        out->dropped += ps->dropped;
+        out->culled_behind += ps->culled_behind;
+        out->culled_outside += ps->culled_outside;
+        out->culled_hidden += ps->culled_hidden;
     }
     out->n_polygons = n;
     out->n_vertices = nv;

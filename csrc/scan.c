@@ -1,6 +1,5 @@
 /* scan.c - the display file scanner: records in raster order into pixels. */
 #include <math.h>
-#include <pthread.h>
 #include <string.h>
 
 #include "halftone.h"
@@ -245,15 +244,7 @@ int ht_scan(const ht_display_file *d, int32_t width, int32_t height, int32_t thr
         b->ids = ids;
         b->status = HT_ERR_TILING;
     }
-    pthread_t tids[64];
-    int started[64] = {0};
-    for (int32_t i = 1; i < n_bands; i++)
-        started[i] = ht__start_thread(&tids[i], sweep, &bands[i]) == 0;
-    sweep(&bands[0]);
-    for (int32_t i = 1; i < n_bands; i++) {
-        if (started[i]) pthread_join(tids[i], NULL);
-        else sweep(&bands[i]);  /* no thread to be had: here, after the rest */
-    }
+    ht__run_threads(n_bands, sweep, bands, sizeof bands[0]);
     for (int32_t i = 0; i < n_bands; i++)
         if (bands[i].status != HT_OK) return bands[i].status;
     return HT_OK;

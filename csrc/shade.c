@@ -11,7 +11,6 @@
  * neither whole nor half (pow here, numpy's power there) and fog (exp):
  * a rounding apart at most. */
 #include <math.h>
-#include <pthread.h>
 #include <string.h>
 
 #include "halftone.h"
@@ -268,7 +267,7 @@ static void *shade_band_run(void *arg)
 int ht_shade_lit(const ht_lit_model *m, const int32_t *ids, const int64_t *pixels, int64_t first,
                  int64_t n, int32_t width, int32_t threads, double *out, ht_lit_counts *counts)
 {
-    if (!model_valid(m) || n < 0 || width < 1 || first < 0 || threads < 1 || threads > 64
+    if (!model_valid(m) || n < 0 || width < 1 || first < 0 || threads < 1 || threads > HT_MAX_THREADS
         || (n > 0 && (!ids || !out)) || !counts)
         return HT_ERR_ARGUMENT;
     for (int64_t i = 0; i < n; i++) {  /* all checked before a value is written */
@@ -277,9 +276,7 @@ int ht_shade_lit(const ht_lit_model *m, const int32_t *ids, const int64_t *pixel
     }
     if (!pixels && n > INT64_MAX - first) return HT_ERR_ARGUMENT;
     /* Each pixel on its own: the same values on any number of threads */
-    shade_band bands[64];
-    pthread_t tids[64];
-    int started[64] = {0};
+    shade_band bands[HT_MAX_THREADS];
     for (int32_t t = 0; t < threads; t++) {
         shade_band *b = &bands[t];
         memset(b, 0, sizeof *b);
@@ -293,12 +290,7 @@ int ht_shade_lit(const ht_lit_model *m, const int32_t *ids, const int64_t *pixel
         b->thread = t;
         b->threads = threads;
     }
-    for (int32_t t = 1; t < threads; t++) started[t] = ht__start_thread(&tids[t], shade_band_run, &bands[t]) == 0;
-    shade_band_run(&bands[0]);
-    for (int32_t t = 1; t < threads; t++) {
-        if (started[t]) pthread_join(tids[t], NULL);
-        else shade_band_run(&bands[t]);  /* no thread to be had: here */
-    }
+    ht__run_threads(threads, shade_band_run, bands, sizeof bands[0]);
     for (int32_t t = 0; t < threads; t++) {
         const ht_lit_counts *c = &bands[t].counts;
         counts->cos_theta_per_pixel += c->cos_theta_per_pixel;

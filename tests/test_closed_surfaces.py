@@ -52,6 +52,8 @@ def hidden(data):
     want = closed_reference.hidden_back_faces(scene.vertices, scene.offsets, view.eye, view.basis[2],
                                               view.perspective, view.near)
     assert np.array_equal(got, want), "C and numpy readings of the conditions disagree"
+    for threads in (2, 3, 7):  # the faces shared among threads: the same answer
+        assert np.array_equal(hidden_back_faces(scene.vertices, scene.offsets, view, threads=threads), got)
     return got
 
 

@@ -41,10 +41,13 @@ def _assert_same(c, numpy_path):
 
 
 def _both(vertices, offsets, view, hidden=None):
-    """The projection in C, checked against the numpy reading."""
+    """The projection in C, checked against the numpy reading, and the same
+    bits with the polygons shared among threads."""
     screen = project_polygons(vertices, offsets, view, hidden)
     with np.errstate(all="ignore"):
         _assert_same(screen, projection_reference.project_polygons(vertices, offsets, view, hidden))
+    for threads in (2, 3, 7):
+        _assert_same(project_polygons(vertices, offsets, view, hidden, threads=threads), screen)
     return screen
 
 

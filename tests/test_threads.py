@@ -8,7 +8,8 @@ from click.testing import CliRunner
 from halftone.bench_scenes import mesh_1k
 from halftone.cli import main
 from halftone.bench_scenes import slivers
-from halftone.render import (SCAN_THREADS_MIN_PIXELS, SHADE_THREADS_MIN_PIXELS, THREADS_MAX_POLYGONS_PER_PIXEL,
+from halftone.render import (GEOMETRY_THREADS_MIN_POLYGONS, SCAN_THREADS_MIN_PIXELS, SHADE_THREADS_MIN_PIXELS,
+                             THREADS_MAX_POLYGONS_PER_PIXEL, geometry_threads,
                              THREADS_MIN_OUTLINE, THREADS_MIN_OUTLINE_SIDES, THREADS_MIN_PIXELS_AA,
                              THREADS_MIN_POLYGONS,
                              THREADS_MIN_POLYGONS_AA, RenderOptions, automatic_threads,
@@ -159,3 +160,40 @@ def test_a_lit_picture_is_the_same_on_any_number_of_threads():
         many = render(scene, RenderOptions(width=200, height=150, threads=threads, aa=2))
         assert many.image.tobytes() == one.image.tobytes()
         assert many.stats["shading"] == one.stats["shading"]
+
+
+def test_the_geometry_of_big_scenes_takes_every_core():
+    cores = min(64, available_cores())
+    assert geometry_threads(GEOMETRY_THREADS_MIN_POLYGONS - 1, RenderOptions()) == 1
+    assert geometry_threads(GEOMETRY_THREADS_MIN_POLYGONS, RenderOptions()) == cores
+    assert geometry_threads(GEOMETRY_THREADS_MIN_POLYGONS, RenderOptions(max_threads=1)) == 1
+    assert geometry_threads(10, RenderOptions(threads=3)) == 3  # the render's own, as asked
+
+
+def test_a_big_mesh_is_the_same_with_its_geometry_on_any_number_of_threads():
+    # 30,000 triangles, past the size from which the geometry is shared out;
+    # the near plane cuts some (the camera inside the torus's box).
+    from halftone.bench_scenes import mesh_n
+
+    data = mesh_n(30000, 96, 72)
+    data["camera"] = {**data["camera"], "near": 2.9}
+    scene = parse_scene(data)
+    assert scene.n_polygons >= GEOMETRY_THREADS_MIN_POLYGONS
+    one = render(scene, RenderOptions(threads=1, aa=2))
+    assert one.stats["polygons_culled"]["behind_eye"] > 1000
+    assert one.stats["polygons_culled"]["hidden_back_faces"] == 0  # (not wholly in front of the eye)
+    for threads in (2, 3, 4):
+        many = render(scene, RenderOptions(threads=threads, aa=2))
+        assert many.image.tobytes() == one.image.tobytes()
+        assert many.ids.tobytes() == one.ids.tobytes()
+        for part in ("entries", "fragments"):
+            assert getattr(many.display_file, part).tobytes() == getattr(one.display_file, part).tobytes()
+        for key in ("polygons_dropped", "polygons_culled", "display_file"):
+            assert many.stats[key] == one.stats[key]
+    far = parse_scene(mesh_n(30000, 96, 72))  # the eye outside: its back faces culled
+    one = render(far, RenderOptions(threads=1))
+    assert one.stats["polygons_culled"]["hidden_back_faces"] > 10000
+    for threads in (2, 3):
+        many = render(far, RenderOptions(threads=threads))
+        assert many.ids.tobytes() == one.ids.tobytes()
+        assert many.stats["polygons_culled"] == one.stats["polygons_culled"]

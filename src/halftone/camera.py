@@ -150,12 +150,13 @@ class ScreenPolygons:
 
 
 def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
-                     hidden: Optional[np.ndarray] = None) -> ScreenPolygons:
+                     hidden: Optional[np.ndarray] = None, threads: int = 1) -> ScreenPolygons:
     """World polygons (vertices, offsets) to screen polygons with depth planes.
 
     ``hidden`` (bool (n,)) marks polygons known to be hidden from the eye
     (closed_surfaces.hidden_back_faces), which are left out before any work.
-    The arithmetic is in C (csrc/project.c), a polygon at a time:
+    The arithmetic is in C (csrc/project.c), a polygon at a time, the
+    polygons shared among ``threads`` (the same output on any number):
 
     - its vertices to view space; left out if wholly behind the near plane
       (``zv <= near`` at every vertex), cut at ``zv = near`` if it crosses
@@ -186,7 +187,7 @@ def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
     their group; the kernel's tie rule (lower number wins) then decides, as
     documented.  tests/projection_reference.py is the same in numpy.
     """
-    p = kernel.project(vertices, offsets, view, hidden)
+    p = kernel.project(vertices, offsets, view, hidden, threads=threads)
     return ScreenPolygons(
         kernel=KernelPolygons(xy=p.xy, offsets=p.offsets, planes=p.planes),
         source_index=p.source, normals=p.normals, plane_h=p.h, view=view,

@@ -44,17 +44,19 @@ from halftone.limits import Limits, current_limits
 
 
 def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
-                      opaque: Optional[np.ndarray] = None, limits: Optional[Limits] = None) -> np.ndarray:
+                      opaque: Optional[np.ndarray] = None, limits: Optional[Limits] = None,
+                      threads: int = 1) -> np.ndarray:
     """Bool (n,): the scene polygons that are back faces of closed surfaces the eye is outside.
 
     vertices (m, 3) and offsets (n+1,) are the scene's world polygons and
     ``view`` a camera.View; ``opaque`` (bool (n,)) marks the polygons that
     hide what is behind them (all, when None).  The work is in C
-    (csrc/closed.c), linear in the polygons.  ``limits``: those in force
-    (read from the environment when None).
+    (csrc/closed.c), linear in the polygons, its pass over the faces shared
+    among ``threads`` (the same answer on any number).  ``limits``: those in
+    force (read from the environment when None).
     """
     return kernel.hidden_back_faces(vertices, offsets, view.eye, view.basis[2], view.perspective,
-                                    view.near, opaque, thickness=flat_thickness(limits))
+                                    view.near, opaque, thickness=flat_thickness(limits), threads=threads)
 
 
 def flat_thickness(limits: Optional[Limits] = None) -> float:

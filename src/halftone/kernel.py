@@ -553,12 +553,15 @@ class Projection(NamedTuple):
 
 
 def project(points: np.ndarray, offsets: np.ndarray, view,
-            hidden: Optional[np.ndarray] = None) -> Projection:
+            hidden: Optional[np.ndarray] = None, threads: int = 1) -> Projection:
     """World polygons (points (m, 3), offsets (n+1,)) to screen polygons (csrc/project.c).
 
     ``view`` is a camera.View; ``hidden`` (bool (n,)) marks polygons to leave
-    out.  camera.project_polygons gives the rules.
+    out; ``threads`` (1 to 64) share the polygons, with the same output on
+    any number.  camera.project_polygons gives the rules.
     """
+    if not 1 <= threads <= 64:
+        raise ValueError(f"threads must be from 1 to 64, got {threads}")
     points = _as_c(points, np.float64, (3,), "points")
     offsets = _as_c(offsets, np.int64, (), "offsets")
     n = len(offsets) - 1
@@ -570,7 +573,7 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
     scalars = [float(view.near), float(view.ax), float(view.bx), float(view.ay), float(view.by)]
     if not all(math.isfinite(c) for c in eye + basis + scalars):
         raise ValueError("the view's eye, axes and scales must be finite")
-    size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0])
+    size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0], threads)
     if n and size == 0:
         raise ValueError("offsets must start at 0 and give every polygon 3 points or more")
     scratch = scratch_bytes(size)
@@ -591,7 +594,8 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
     h = np.empty(n)
     source = np.empty(n, dtype=np.int64)
     # Room for every point, and for the points cutting at the near plane
-    # adds (half a polygon's at most): again with that room if short.
+    # adds (half a polygon's at most): again with that room if short (each
+    # thread has room for its own polygons' points and a share of the rest).
     for room in (points.shape[0] + 64, 2 * points.shape[0] + 2):
         xy = np.empty((room, 2))
         out = ffi.new("ht_projection *")
@@ -604,7 +608,7 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
         out.source = ffi.from_buffer("int64_t[]", source)
         status = lib.ht_project(ffi.from_buffer("double[]", points), points.shape[0],
                                 ffi.from_buffer("int64_t[]", offsets),
-                                n, flags, v, ffi.from_buffer(scratch), size, out)
+                                n, flags, v, threads, ffi.from_buffer(scratch), size, out)
         if status != lib.HT_ERR_CAPACITY:
             break
     _check("ht_project", status)
@@ -645,7 +649,7 @@ def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarra
 
 def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
                       near: float, opaque: Optional[np.ndarray] = None,
-                      thickness: float = 1e-4) -> np.ndarray:
+                      thickness: float = 1e-4, threads: int = 1) -> np.ndarray:
     """Bool (n,): the back faces of closed surfaces the eye is outside (csrc/closed.c).
 
     xyz (m, 3) and offsets (n+1,) are world polygons; the view looks from
@@ -653,7 +657,8 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     ``opaque`` (bool (n,)) marks the polygons that hide what is behind them
     (all, when None); a surface thinner (volume over area) than ``thickness``
     of its box's diagonal is left whole.  See halftone.closed_surfaces for
-    the conditions.
+    the conditions.  ``threads`` (1 to 64) share the faces; the answer is the
+    same on any number.
     """
     xyz = _as_c(xyz, np.float64, (3,), "xyz")
     offsets = _as_c(offsets, np.int64, (), "offsets")
@@ -661,7 +666,9 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     hidden = np.zeros(max(n, 0), dtype=np.uint8)
     if n < 1:
         return hidden.astype(bool)
-    size = lib.ht_back_faces_scratch_size(n, xyz.shape[0])
+    if not 1 <= threads <= 64:
+        raise ValueError(f"threads must be from 1 to 64, got {threads}")
+    size = lib.ht_back_faces_scratch_size(n, xyz.shape[0], threads)
     if size == 0:
         raise ValueError(f"{n} polygons or {xyz.shape[0]} vertices out of the kernel's range")
     scratch = scratch_bytes(size)
@@ -682,6 +689,7 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     s.near = float(near)
     s.thickness = float(thickness)
     s.perspective = int(bool(perspective))
+    s.threads = int(threads)
     count = ffi.new("int64_t *")
     status = lib.ht_hidden_back_faces(s, ffi.from_buffer(scratch), size,
                                       ffi.from_buffer("uint8_t[]", hidden), count)

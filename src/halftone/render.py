@@ -149,6 +149,26 @@ def shade_threads(pixels: int, options: "RenderOptions") -> int:
     return max(1, min(cores, options.max_threads)) if options.max_threads is not None else cores
 
 
+#: Scene polygons from which the geometry (the back faces' pass over the
+#: faces, the projection) is shared among the cores.  Measured on tori at
+#: 160x120, one thread against two: 1.13 against 1.19 ms at 10k triangles,
+#: 2.12 against 2.04 at 20k, 3.19 against 2.86 at 30k, 10.5 against 8.6 at
+#: 100k.
+GEOMETRY_THREADS_MIN_POLYGONS = 24000
+
+
+def geometry_threads(n_polygons: int, options: "RenderOptions") -> int:
+    """Threads for the world-space geometry of ``n_polygons`` scene polygons:
+    the render's own, if it names them; else every core (up to the batch's
+    share) from GEOMETRY_THREADS_MIN_POLYGONS, one below."""
+    if options.threads is not None:
+        return options.threads
+    if n_polygons < GEOMETRY_THREADS_MIN_POLYGONS:
+        return 1
+    cores = min(64, available_cores())
+    return max(1, min(cores, options.max_threads)) if options.max_threads is not None else cores
+
+
 def outline_length(xy: np.ndarray, offsets: np.ndarray, width: int, height: int) -> float:
     """The summed length, in pixels, of the edges of screen polygons (xy,
     offsets) in the picture: their points held to it first, which shortens
@@ -183,10 +203,11 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     t = time.perf_counter()
     view = make_view(scene.camera, width, height)
     hidden = None
+    geometry_on = geometry_threads(scene.n_polygons, options)
     if options.cull:
         hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque_polygons(scene, options.mode),
-                                   limits=limits)
-    screen = project_polygons(scene.vertices, scene.offsets, view, hidden)
+                                   limits=limits, threads=geometry_on)
+    screen = project_polygons(scene.vertices, scene.offsets, view, hidden, threads=geometry_on)
     times["geometry"] = time.perf_counter() - t
 
     t = time.perf_counter()
