@@ -1058,10 +1058,8 @@ int ht__check_polygons(const ht_polygons *polygons)
         if (e > polygons->n_vertices || e < 3 || b > e - 3) return HT_ERR_OFFSETS;  /* e - b could overflow */
     }
     const int64_t nv = n > 0 ? polygons->offsets[n] : 0;
-    for (int64_t i = 0; i < 2 * nv; i++)
-        if (!isfinite(polygons->xy[i])) return HT_ERR_NONFINITE;
-    for (int64_t i = 0; i < 3 * n; i++)
-        if (!isfinite(polygons->planes[i])) return HT_ERR_NONFINITE;
+    if (!ht__all_finite(polygons->xy, 2 * nv) || !ht__all_finite(polygons->planes, 3 * n))
+        return HT_ERR_NONFINITE;
     return HT_OK;
 }
 
@@ -1430,6 +1428,42 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     return HT_OK;
 }
 
+/* Polygons a thread takes at the least in listing the root's: fewer are
+ * listed sooner than a thread starts. */
+enum { SETUP_MIN_SHARE = 16384 };
+
+/* A run of polygons k_begin .. k_end - 1 of the root's list. */
+typedef struct setup_share {
+    subdivision *s;
+    int8_t *turns;  /* [n]: what s->orient reads */
+    int64_t k_begin, k_end, listed;
+} setup_share;
+
+/* Each polygon's tag cleared and its turn found (if a triangle), and, unless
+ * it is seen at no pixel centre when only those are sampled, its box
+ * listed, from the run's first polygon's place on. */
+static void *list_run(void *arg)
+{
+    setup_share *sh = arg;
+    subdivision *s = sh->s;
+    int64_t listed = 0;
+    for (int64_t k = sh->k_begin; k < sh->k_end; k++) {
+        double bb[4];
+        ht__bbox(s->xy, s->offsets[k], s->offsets[k + 1], bb);
+        s->tag_level[k] = NO_TAG;
+        sh->turns[k] = triangle_turn(s->xy, s->offsets, k);
+        if (s->aa == 0 && !ht__holds_a_pixel_centre(bb, s->width, s->height)) continue;
+        item *it = &s->list[sh->k_begin + listed++];
+        it->x_min = float_below(bb[0]);
+        it->y_min = float_below(bb[1]);
+        it->x_max = float_above(bb[2]);
+        it->y_max = float_above(bb[3]);
+        it->k = (int32_t)k;
+    }
+    sh->listed = listed;
+    return NULL;
+}
+
 int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
                  void *scratch, size_t scratch_size,
                  ht_display_file *out, ht_stats *stats)
@@ -1499,19 +1533,22 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     int8_t *turns = s.tag_inside + n;
     s.orient = turns;
 
+    /* The root's list, shared among the threads in runs of polygons for a
+     * big scene; each run listed from its first polygon's place, then moved
+     * up behind the ones before. */
+    const int32_t setup_threads = n >= (int64_t)threads * SETUP_MIN_SHARE ? threads : 1;
+    setup_share shares[HT_MAX_THREADS];
+    for (int32_t t = 0; t < setup_threads; t++) {
+        shares[t].s = &s;
+        shares[t].turns = turns;
+        shares[t].k_begin = n * t / setup_threads;  /* (n <= INT32_MAX) */
+        shares[t].k_end = n * (t + 1) / setup_threads;
+    }
+    ht__run_threads(setup_threads, list_run, shares, sizeof shares[0]);
     int64_t listed = 0;
-    for (int64_t k = 0; k < n; k++) {
-        double bb[4];
-        ht__bbox(s.xy, s.offsets[k], s.offsets[k + 1], bb);
-        s.tag_level[k] = NO_TAG;
-        turns[k] = triangle_turn(s.xy, s.offsets, k);
-        if (options->aa == 0 && !ht__holds_a_pixel_centre(bb, s.width, s.height)) continue;
-        item *it = &s.list[listed++];
-        it->x_min = float_below(bb[0]);
-        it->y_min = float_below(bb[1]);
-        it->x_max = float_above(bb[2]);
-        it->y_max = float_above(bb[3]);
-        it->k = (int32_t)k;
+    for (int32_t t = 0; t < setup_threads; t++) {
+        if (t > 0) memmove(s.list + listed, s.list + shares[t].k_begin, (size_t)shares[t].listed * sizeof(item));
+        listed += shares[t].listed;
     }
     stats->between_pixel_centres = n - listed;
     s.n_listed = listed;
