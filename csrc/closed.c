@@ -45,6 +45,14 @@ typedef struct edge_record {
     uint32_t face_way;  /* its face times two, plus one if it runs low -> high */
 } edge_record;
 
+/* An edge between two points that other threads' faces have too: matched
+ * with theirs after all the threads are done, by the points' numbers for
+ * all of them. */
+typedef struct deferred_edge {
+    int32_t low, high;
+    uint32_t face_way;
+} deferred_edge;
+
 static size_t pow2_at_least(size_t n)
 {
     size_t p = 16;
@@ -59,6 +67,13 @@ static size_t table_slots(size_t n_vertices)
     return pow2_at_least(n_vertices + n_vertices / 3 + 1);
 }
 
+/* Slots of the threads' vertex tables together: each thread's is
+ * table_slots of its vertices, at most 2 (4/3 x + 1) or 16. */
+static size_t tables_slots(size_t n_vertices, int32_t threads)
+{
+    return threads == 1 ? table_slots(n_vertices) : 8 * (n_vertices / 3 + 1) + 18 * (size_t)threads;
+}
+
 size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_t threads)
 {
     if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX
@@ -69,8 +84,10 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_
          + (size_t)threads * n * sizeof(surface_part)   /* each thread's share of them */
          + nv * sizeof(double)                          /* the faces' volume terms     */
          + n * sizeof(double)                           /* and their areas             */
-         + nv * sizeof(int32_t)                         /* welded point of each vertex */
-         + table_slots(nv) * sizeof(int32_t)            /* vertex table, then edges' starts */
+         + nv * sizeof(deferred_edge)                   /* edges between threads' points */
+         + nv * (2 * sizeof(int32_t) + 1)               /* each vertex's point; each point's
+                                                           number for all, and if shared */
+         + tables_slots(nv, threads) * sizeof(int32_t)  /* vertex tables, then edges' starts */
          + nv * sizeof(edge_record)                     /* edges by their lower point  */
          + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
 }
@@ -117,15 +134,20 @@ enum { PREFETCH_AHEAD = 16, PREFETCH_HELD = 8 };
 #define PREFETCH(address) ((void)0)
 #endif
 
-/* point[i]: the number of vertex i's point (its coordinates), numbered in
- * the order first met, so that a mesh's neighbours get near numbers;
- * returns how many points, or -1 if a coordinate is not finite (checked
- * here, where every vertex is read anyway, rather than in a pass of its
- * own over a mesh's megabytes). */
-static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots, int32_t *point)
+/* point[i]: the number of vertex i's point (its coordinates) among those of
+ * vertices v_begin .. v_end - 1, numbered in the order first met, so that a
+ * mesh's neighbours get near numbers; table[] holds each point's first
+ * vertex.  Returns how many points, or -1 if a coordinate is not finite
+ * (checked here, where every vertex is read anyway, rather than in a pass
+ * of its own over a mesh's megabytes). */
+static int32_t weld(const double *xyz, int64_t v_begin, int64_t v_end, int32_t *table, size_t slots,
+                    int32_t *point)
 {
     int32_t n_points = 0;
     for (size_t s = 0; s < slots; s++) table[s] = -1;
+    const int64_t nv = v_end - v_begin;
+    xyz += 3 * v_begin;
+    point += v_begin;
     size_t ahead[PREFETCH_AHEAD];  /* the slots of vertices i .. i + PREFETCH_AHEAD - 1, by i mod */
     for (int64_t i = 0; i < nv && i < PREFETCH_AHEAD; i++) ahead[i] = slot_of(xyz + 3 * i, slots);
     uint64_t nonfinite = 0;
@@ -140,18 +162,18 @@ static int32_t weld(const double *xyz, int64_t nv, int32_t *table, size_t slots,
         }
         if (i + PREFETCH_HELD < nv) {
             const int32_t held = table[ahead[(i + PREFETCH_HELD) % PREFETCH_AHEAD]];
-            if (held >= 0) PREFETCH(xyz + 3 * (size_t)held);
+            if (held >= 0) PREFETCH(xyz + 3 * ((size_t)held - (size_t)v_begin));
         }
         for (;;) {
             const int32_t j = table[s];
             if (j < 0) {
-                table[s] = (int32_t)i;
+                table[s] = (int32_t)(v_begin + i);
                 point[i] = n_points++;
                 break;
             }
-            const double *q = xyz + 3 * j;
+            const double *q = xyz + 3 * (j - v_begin);
             if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) {
-                point[i] = point[j];
+                point[i] = point[j - v_begin];
                 break;
             }
             s = (s + 1) & (slots - 1);
@@ -181,11 +203,124 @@ static void unite(int32_t *parent, int32_t a, int32_t b)
  * its way; then every edge is matched with the others between the same two
  * points.  Faces along an edge are united; those beside an edge that is not
  * met exactly twice, once each way, are marked bad (and through the union,
- * so is their whole surface, which is all that matters). */
-typedef struct edge_lists {
-    int32_t *start;     /* [n_points + 1] */
-    edge_record *edges; /* [nv] */
-} edge_lists;
+ * so is their whole surface, which is all that matters).
+ *
+ * On several threads each takes a run of faces and welds, lists and
+ * matches their vertices and edges alone.  An edge between two points that
+ * another thread's faces have too may have its match there: it is put by,
+ * with the points' numbers for all threads (the lowest-numbered thread's
+ * that has it, counted from that thread's first vertex), and matched after
+ * all the threads are done.  The surfaces and bad faces found are the same
+ * on any number of threads; only the order of the unions differs, and the
+ * union keeps the lowest face as a surface's root whatever the order. */
+typedef struct weld_share {
+    const double *xyz;
+    const int64_t *offsets;
+    int64_t f_begin, f_end, v_begin, v_end;
+    int32_t *table;          /* its own [slots]: then its edges' starts */
+    size_t slots;
+    int32_t *point;          /* [nv]: its vertices' points, numbered from 0 */
+    int32_t *everyone;       /* [nv]: from v_begin, its points' numbers for all */
+    uint8_t *shared;         /* [nv]: from v_begin, whether another's faces have it */
+    edge_record *edges;      /* [nv]: its edges from v_begin */
+    deferred_edge *deferred; /* [nv]: those put by, from v_begin */
+    int64_t n_deferred;
+    int32_t *parent;
+    uint8_t *bad;
+    const struct weld_share *all;
+    int32_t threads, n_points;
+    double lo[3], hi[3];     /* the box of its vertices */
+} weld_share;
+
+static void *weld_run(void *arg)
+{
+    weld_share *w = arg;
+    w->n_points = weld(w->xyz, w->v_begin, w->v_end, w->table, w->slots, w->point);
+    if (w->threads > 1 && w->n_points >= 0) {  /* (only points in another's box can be its) */
+        for (int d = 0; d < 3; d++) {
+            w->lo[d] = INFINITY;
+            w->hi[d] = -INFINITY;
+        }
+        for (int64_t i = w->v_begin; i < w->v_end; i++)
+            for (int d = 0; d < 3; d++) {
+                const double c = w->xyz[3 * i + d];
+                w->lo[d] = c < w->lo[d] ? c : w->lo[d];
+                w->hi[d] = c > w->hi[d] ? c : w->hi[d];
+            }
+    }
+    return NULL;
+}
+
+static int in_box(const double *p, const double *lo, const double *hi)
+{
+    return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] && p[2] <= hi[2];
+}
+
+/* The first vertex table[] holds with the coordinates p, or -1, from the
+ * slot p hashes to. */
+static int32_t held_from(const double *xyz, const double *p, const int32_t *table, size_t slots, size_t s)
+{
+    for (;; s = (s + 1) & (slots - 1)) {
+        const int32_t j = table[s];
+        if (j < 0) return -1;
+        const double *q = xyz + 3 * (size_t)j;
+        if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) return j;
+    }
+}
+
+enum { SHARE_BATCH = 32 };
+
+/* Each of its points looked up in the other threads' tables (those whose
+ * box it is in), its first vertices in order, SHARE_BATCH at a time: the
+ * slots of a batch are fetched into the cache, then the vertices they
+ * hold, and then they are compared (a third of the time, one by one). */
+static void *share_run(void *arg)
+{
+    weld_share *w = arg;
+    const double *xyz = w->xyz;
+    int32_t next = 0;  /* the next point to be met: its first vertex */
+    for (int64_t i = w->v_begin; i < w->v_end;) {
+        int64_t batch[SHARE_BATCH];
+        int nb = 0;
+        for (; i < w->v_end && nb < SHARE_BATCH; i++)
+            if (w->point[i] == next) {
+                batch[nb++] = i;
+                next++;
+            }
+        int32_t lowest[SHARE_BATCH];
+        uint8_t shared[SHARE_BATCH];
+        for (int b = 0; b < nb; b++) {
+            lowest[b] = (int32_t)w->v_begin + w->point[batch[b]];
+            shared[b] = 0;
+        }
+        for (int32_t t = 0; t < w->threads; t++) {
+            const weld_share *o = &w->all[t];
+            if (o == w) continue;
+            size_t slot[SHARE_BATCH];
+            for (int b = 0; b < nb; b++) {
+                const double *p = xyz + 3 * batch[b];
+                slot[b] = in_box(p, o->lo, o->hi) ? slot_of(p, o->slots) : SIZE_MAX;
+                if (slot[b] != SIZE_MAX) PREFETCH(&o->table[slot[b]]);
+            }
+            for (int b = 0; b < nb; b++)
+                if (slot[b] != SIZE_MAX && o->table[slot[b]] >= 0) PREFETCH(xyz + 3 * (size_t)o->table[slot[b]]);
+            for (int b = 0; b < nb; b++) {
+                if (slot[b] == SIZE_MAX) continue;
+                const int32_t k = held_from(xyz, xyz + 3 * batch[b], o->table, o->slots, slot[b]);
+                if (k < 0) continue;
+                shared[b] = 1;
+                const int32_t theirs = (int32_t)o->v_begin + w->point[k];
+                if (theirs < lowest[b]) lowest[b] = theirs;
+            }
+        }
+        for (int b = 0; b < nb; b++) {
+            const int32_t mine = w->point[batch[b]];
+            w->everyone[w->v_begin + mine] = lowest[b];
+            w->shared[w->v_begin + mine] = shared[b];
+        }
+    }
+    return NULL;
+}
 
 static int by_high(const void *a, const void *b)
 {
@@ -193,36 +328,67 @@ static int by_high(const void *a, const void *b)
     return (p->high > q->high) - (p->high < q->high);
 }
 
-static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point, int32_t n_points,
-                        const edge_lists *g, int32_t *parent, uint8_t *bad)
+static int by_points(const void *a, const void *b)
 {
-    memset(g->start, 0, ((size_t)n_points + 1) * sizeof(int32_t));
-    for (int64_t f = 0; f < n; f++) {
+    const deferred_edge *p = a, *q = b;
+    if (p->low != q->low) return (p->low > q->low) - (p->low < q->low);
+    return (p->high > q->high) - (p->high < q->high);
+}
+
+/* Whether the edge u-v (a thread's points; `shared` from its first) is
+ * put by for the end: both its points are other threads' too. */
+static inline int put_by(const uint8_t *shared, int32_t u, int32_t v)
+{
+    return shared && shared[u] && shared[v];
+}
+
+static void *match_run(void *arg)
+{
+    weld_share *w = arg;
+    const int64_t *offsets = w->offsets;
+    const int32_t *point = w->point;
+    int32_t *start = w->table;  /* (slots > its vertices >= its points) */
+    edge_record *edges = w->edges + w->v_begin;
+    uint8_t *bad = w->bad;
+    int32_t *parent = w->parent;
+    const int32_t n_points = w->n_points;
+    const uint8_t *shared = w->threads > 1 ? w->shared + w->v_begin : NULL;
+    memset(start, 0, ((size_t)n_points + 1) * sizeof(int32_t));
+    for (int64_t f = w->f_begin; f < w->f_end; f++) {
         const int64_t b = offsets[f], e = offsets[f + 1];
         for (int64_t i = b; i < e; i++) {
             const int32_t u = point[i], v = point[i + 1 < e ? i + 1 : b];
             if (u == v) bad[f] = 1;  /* a repeated vertex */
-            else g->start[(u < v ? u : v) + 1]++;
+            else if (!put_by(shared, u, v)) start[(u < v ? u : v) + 1]++;
         }
     }
-    for (int32_t p = 0; p < n_points; p++) g->start[p + 1] += g->start[p];
-    for (int64_t f = 0; f < n; f++) {  /* fill, moving each start on; undone below */
+    for (int32_t p = 0; p < n_points; p++) start[p + 1] += start[p];
+    w->n_deferred = 0;
+    for (int64_t f = w->f_begin; f < w->f_end; f++) {  /* fill, moving each start on; undone below */
         const int64_t b = offsets[f], e = offsets[f + 1];
         for (int64_t i = b; i < e; i++) {
             const int32_t u = point[i], v = point[i + 1 < e ? i + 1 : b];
             if (u == v) continue;
-            edge_record *r = &g->edges[g->start[u < v ? u : v]++];
+            if (put_by(shared, u, v)) {
+                const int32_t cu = w->everyone[w->v_begin + u], cv = w->everyone[w->v_begin + v];
+                deferred_edge *d = &w->deferred[w->v_begin + w->n_deferred++];
+                d->low = cu < cv ? cu : cv;
+                d->high = cu < cv ? cv : cu;
+                d->face_way = (uint32_t)f << 1 | (cu < cv);
+                continue;
+            }
+            edge_record *r = &edges[start[u < v ? u : v]++];
             r->high = u < v ? v : u;
             r->face_way = (uint32_t)f << 1 | (u < v);
         }
     }
-    for (int32_t p = n_points; p > 0; p--) g->start[p] = g->start[p - 1];
-    g->start[0] = 0;
+    for (int32_t p = n_points; p > 0; p--) start[p] = start[p - 1];
+    start[0] = 0;
     /* A point's edges by their other end (a cone's apex has thousands),
      * then each run of one edge: met twice, once each way? */
     for (int32_t p = 0; p < n_points; p++) {
-        edge_record *list = g->edges + g->start[p];
-        const int32_t count = g->start[p + 1] - g->start[p];
+        edge_record *list = edges + start[p];
+        const int32_t count = start[p + 1] - start[p];
         if (count > 16) {
             qsort(list, (size_t)count, sizeof *list, by_high);
         } else {
@@ -243,6 +409,29 @@ static void match_edges(const int64_t *offsets, int64_t n, const int32_t *point,
             }
             a = b;
         }
+    }
+    return NULL;
+}
+
+/* The edges put by, all together, matched as match_run matches its own. */
+static void match_deferred(weld_share *shares, int32_t threads, deferred_edge *all, int32_t *parent,
+                           uint8_t *bad)
+{
+    int64_t m = 0;
+    for (int32_t t = 0; t < threads; t++) {
+        memmove(all + m, all + shares[t].v_begin, (size_t)shares[t].n_deferred * sizeof *all);
+        m += shares[t].n_deferred;
+    }
+    qsort(all, (size_t)m, sizeof *all, by_points);
+    for (int64_t a = 0; a < m;) {
+        int64_t b = a, forward = 0;
+        while (b < m && all[b].low == all[a].low && all[b].high == all[a].high) forward += all[b++].face_way & 1;
+        if (b - a == 2 && forward == 1) {
+            unite(parent, (int32_t)(all[a].face_way >> 1), (int32_t)(all[a + 1].face_way >> 1));
+        } else {
+            for (int64_t c = a; c < b; c++) bad[all[c].face_way >> 1] = 1;
+        }
+        a = b;
     }
 }
 
@@ -418,39 +607,70 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         return HT_OK;
     }
 
-    const size_t slots = table_slots((size_t)nv);
+    const int32_t threads = in->threads < 1 ? 1 : in->threads;
     char *at = scratch;
     surface *surfaces = (surface *)at;  /* doubles first: aligned */
     at += (size_t)n * sizeof(surface);
     surface_part *parts = (surface_part *)at;
-    at += (size_t)(in->threads < 1 ? 1 : in->threads) * (size_t)n * sizeof(surface_part);
+    at += (size_t)threads * (size_t)n * sizeof(surface_part);
     double *volume_terms = (double *)at;  /* (nv - 2 n of them) */
     at += (size_t)nv * sizeof(double);
     double *areas = (double *)at;
     at += (size_t)n * sizeof(double);
+    deferred_edge *deferred_edges = (deferred_edge *)at;
+    at += (size_t)nv * sizeof(deferred_edge);
     int32_t *point = (int32_t *)at;
     at += (size_t)nv * sizeof(int32_t);
-    int32_t *table = (int32_t *)at;
-    at += slots * sizeof(int32_t);
-    edge_lists edges;
-    edges.start = table;  /* once the points are welded: slots > nv >= the points */
-    edges.edges = (edge_record *)at;
+    int32_t *everyone = (int32_t *)at;
+    at += (size_t)nv * sizeof(int32_t);
+    int32_t *tables = (int32_t *)at;
+    at += tables_slots((size_t)nv, threads) * sizeof(int32_t);
+    edge_record *edges = (edge_record *)at;
     at += (size_t)nv * sizeof(edge_record);
     int32_t *parent = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
     int32_t *surface_of = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
     uint8_t *bad = (uint8_t *)at;  /* then, once read, each face's facing (below) */
+    at += (size_t)n;
+    uint8_t *shared = (uint8_t *)at;
 
     const double *xyz = in->xyz;
     const int64_t *offsets = in->offsets;
-    const int32_t n_points = weld(xyz, nv, table, slots, point);
-    if (n_points < 0) return HT_ERR_NONFINITE;
+    weld_share shares[HT_MAX_THREADS];
+    int32_t *table = tables;
+    for (int32_t t = 0; t < threads; t++) {
+        weld_share *w = &shares[t];
+        memset(w, 0, sizeof *w);
+        w->xyz = xyz;
+        w->offsets = offsets;
+        w->f_begin = n * t / threads;  /* (n <= INT32_MAX: no overflow) */
+        w->f_end = n * (t + 1) / threads;
+        w->v_begin = offsets[w->f_begin];
+        w->v_end = offsets[w->f_end];
+        w->table = table;
+        w->slots = table_slots((size_t)(w->v_end - w->v_begin));
+        table += w->slots;
+        w->point = point;
+        w->everyone = everyone;
+        w->shared = shared;
+        w->edges = edges;
+        w->deferred = deferred_edges;
+        w->parent = parent;
+        w->bad = bad;
+        w->all = shares;
+        w->threads = threads;
+    }
+    ht__run_threads(threads, weld_run, shares, sizeof shares[0]);
+    for (int32_t t = 0; t < threads; t++)
+        if (shares[t].n_points < 0) return HT_ERR_NONFINITE;
     memset(hidden, 0, (size_t)n);
     *n_hidden = 0;
     for (int64_t f = 0; f < n; f++) parent[f] = (int32_t)f;
     memset(bad, 0, (size_t)n);
-    match_edges(offsets, n, point, n_points, &edges, parent, bad);
+    if (threads > 1) ht__run_threads(threads, share_run, shares, sizeof shares[0]);
+    ht__run_threads(threads, match_run, shares, sizeof shares[0]);
+    if (threads > 1) match_deferred(shares, threads, deferred_edges, parent, bad);
 
     /* The surfaces, numbered in the order of their first faces: a root face
      * comes before the rest of its surface (unite keeps the lower number),
@@ -501,7 +721,6 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     for (int32_t k = 0; k < n_surfaces; k++) surfaces[k].part = surfaces[k].ok ? n_candidates++ : -1;
     if (n_candidates == 0) return HT_OK;  /* nothing hidden */
     face_pass passes[HT_MAX_THREADS];
-    const int32_t threads = in->threads < 1 ? 1 : in->threads;
     for (int32_t t = 0; t < threads; t++) {
         face_pass *fp = &passes[t];
         fp->in = in;
