@@ -74,14 +74,24 @@ static size_t tables_slots(size_t n_vertices, int32_t threads)
     return threads == 1 ? table_slots(n_vertices) : 8 * (n_vertices / 3 + 1) + 18 * (size_t)threads;
 }
 
+/* The threads the work is shared among at most: each has a part of every
+ * surface in its scratch, and two cores already give most of the gain. */
+enum { CLOSED_MAX_THREADS = 8 };
+
+static int32_t closed_threads(int32_t asked)
+{
+    return asked < 1 ? 1 : (asked > CLOSED_MAX_THREADS ? CLOSED_MAX_THREADS : asked);
+}
+
 size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_t threads)
 {
     if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX
         || threads < 1 || threads > HT_MAX_THREADS)
         return 0;
+    threads = closed_threads(threads);
     const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
     return n * sizeof(surface)                          /* per surface (at most n)    */
-         + (size_t)threads * n * sizeof(surface_part)   /* each thread's share of them */
+         + (size_t)threads * (n + 2) * sizeof(surface_part) /* each thread's part of them */
          + nv * sizeof(double)                          /* the faces' volume terms     */
          + n * sizeof(double)                           /* and their areas             */
          + nv * sizeof(deferred_edge)                   /* edges between threads' points */
@@ -593,6 +603,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
 {
     if (!in || !hidden || !n_hidden || !in->xyz || !in->offsets) return HT_ERR_ARGUMENT;
     const int64_t n = in->n_polygons, nv = in->n_vertices;
+    if (in->threads < 0 || in->threads > HT_MAX_THREADS) return HT_ERR_ARGUMENT;
     const size_t need = ht_back_faces_scratch_size(n, nv, in->threads < 1 ? 1 : in->threads);
     if (need == 0) return HT_ERR_ARGUMENT;
     if (!scratch || scratch_size < need) return HT_ERR_SCRATCH;
@@ -607,12 +618,12 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         return HT_OK;
     }
 
-    const int32_t threads = in->threads < 1 ? 1 : in->threads;
+    const int32_t threads = closed_threads(in->threads);
     char *at = scratch;
     surface *surfaces = (surface *)at;  /* doubles first: aligned */
     at += (size_t)n * sizeof(surface);
     surface_part *parts = (surface_part *)at;
-    at += (size_t)threads * (size_t)n * sizeof(surface_part);
+    at += (size_t)threads * ((size_t)n + 2) * sizeof(surface_part);
     double *volume_terms = (double *)at;  /* (nv - 2 n of them) */
     at += (size_t)nv * sizeof(double);
     double *areas = (double *)at;
@@ -727,9 +738,9 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         fp->surface_of = surface_of;
         fp->surfaces = surfaces;
         fp->n_candidates = n_candidates;
-        /* (n apart, not n_candidates: a mesh's one part on each thread, side
-         * by side, would pass its cache line between the cores at every face) */
-        fp->part = parts + (size_t)t * (size_t)n;
+        /* (two apart: a mesh's one part on each thread, side by side, would
+         * pass its cache line between the cores at every face) */
+        fp->part = parts + (size_t)t * ((size_t)n_candidates + 2);
         fp->volume_terms = volume_terms;
         fp->areas = areas;
         fp->bad = bad;

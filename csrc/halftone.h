@@ -302,8 +302,9 @@ typedef struct ht_back_faces_input {
                                   under this fraction of its box's diagonal
                                   is flat (faces back to back): left whole */
     int32_t perspective;       /* 1: rays from the eye; 0: along forward    */
-    int32_t threads;           /* 1 .. 64 (0: one) to share the faces among;
-                                  the answer is the same on any number       */
+    int32_t threads;           /* 1 .. 64 (0: one) to share the faces among
+                                  (8 at most are used); the answer is the
+                                  same on any number                         */
 } ht_back_faces_input;
 
 /* Bytes of scratch ht_hidden_back_faces needs on `threads` threads (1 ..

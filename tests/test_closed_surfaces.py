@@ -284,3 +284,29 @@ def test_a_surface_whose_first_face_is_tiny_keeps_its_front_faces():
         p = np.array(face)
         normal = sum(np.cross(p[i] - p[0], p[i + 1] - p[0]) for i in range(1, len(p) - 1))
         assert not (hidden[k] and np.sign(volume) * np.dot(normal, p[0] - eye) < 0), f"front face {k} hidden"
+
+
+def test_surfaces_of_one_and_two_faces_and_shuffled_meshes_on_any_number_of_threads():
+    """The threads' parts of the surfaces, and edges between their runs of
+    faces: many tiny closed surfaces (a face folded onto itself, two faces
+    back to back, tetrahedra), and a mesh whose faces come in shuffled
+    order, so that most edges join faces of two threads."""
+    rng = np.random.default_rng(5)
+    polygons = []
+    for _ in range(40):
+        a, b, c = rng.normal(size=(3, 3)) + [0, 0, -6]
+        polygons += [[a, b, c, b], [a, b, c], [a, c, b]]  # folded; back to back
+    tetra = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    for k in range(30):
+        p = tetra * 0.3 + rng.normal(size=3) + [0, 0, -6]
+        polygons += [[p[0], p[2], p[1]], [p[0], p[1], p[3]], [p[1], p[2], p[3]], [p[0], p[3], p[2]]]
+    mesh = [np.array(t) + [0, 0, -6] for t in torus_mesh(30, 14)]
+    polygons += [mesh[i] for i in rng.permutation(len(mesh))]
+    vertices = np.array([p for f in polygons for p in f], float)
+    offsets = np.cumsum([0] + [len(f) for f in polygons]).astype(np.int64)
+    eye, forward = np.zeros(3), np.array([0.0, 0.0, -1.0])
+    want = closed_reference.hidden_back_faces(vertices, offsets, eye, forward, True, 0.001)
+    assert want.sum() > 300
+    for threads in (1, 2, 3, 5, 8, 64):
+        got = kernel.hidden_back_faces(vertices, offsets, eye, forward, True, 0.001, threads=threads)
+        assert np.array_equal(got, want), threads
