@@ -137,20 +137,26 @@ def scan_threads(pixels: int, threads: int) -> int:
     return threads if pixels >= SCAN_THREADS_MIN_PIXELS else 1
 
 
-def shade_threads(pixels: int, options: "RenderOptions") -> int:
-    """Threads for shading ``pixels`` pixels (or fragments) in a lit mode:
-    the render's own, if it names them; else every core (up to the batch's
-    share) from SHADE_THREADS_MIN_PIXELS, one below."""
+def _every_core_from(work: int, minimum: int, options: "RenderOptions") -> int:
+    """The render's own threads, if it names them; else every core (up to
+    the batch's share) for ``work`` of ``minimum`` or more, one below."""
     if options.threads is not None:
         return options.threads
-    if pixels < SHADE_THREADS_MIN_PIXELS:
+    if work < minimum:
         return 1
     cores = min(64, available_cores())
     return max(1, min(cores, options.max_threads)) if options.max_threads is not None else cores
 
 
-#: Scene polygons from which the geometry (the back faces' pass over the
-#: faces, the projection) is shared among the cores.  Measured on tori at
+def shade_threads(pixels: int, options: "RenderOptions") -> int:
+    """Threads for shading ``pixels`` pixels (or fragments) in a lit mode:
+    every core from SHADE_THREADS_MIN_PIXELS (see _every_core_from)."""
+    return _every_core_from(pixels, SHADE_THREADS_MIN_PIXELS, options)
+
+
+#: Scene polygons from which the geometry (welding, matching edges and the
+#: pass over the faces for the back faces; the projection) is shared among
+#: the cores.  Measured on tori at
 #: 160x120, one thread against two: 1.13 against 1.19 ms at 10k triangles,
 #: 2.12 against 2.04 at 20k, 3.19 against 2.86 at 30k, 10.5 against 8.6 at
 #: 100k.
@@ -159,14 +165,8 @@ GEOMETRY_THREADS_MIN_POLYGONS = 24000
 
 def geometry_threads(n_polygons: int, options: "RenderOptions") -> int:
     """Threads for the world-space geometry of ``n_polygons`` scene polygons:
-    the render's own, if it names them; else every core (up to the batch's
-    share) from GEOMETRY_THREADS_MIN_POLYGONS, one below."""
-    if options.threads is not None:
-        return options.threads
-    if n_polygons < GEOMETRY_THREADS_MIN_POLYGONS:
-        return 1
-    cores = min(64, available_cores())
-    return max(1, min(cores, options.max_threads)) if options.max_threads is not None else cores
+    every core from GEOMETRY_THREADS_MIN_POLYGONS (see _every_core_from)."""
+    return _every_core_from(n_polygons, GEOMETRY_THREADS_MIN_POLYGONS, options)
 
 
 def outline_length(xy: np.ndarray, offsets: np.ndarray, width: int, height: int) -> float:
