@@ -8,7 +8,10 @@
  * subdivision, in world space, in time near linear in the polygons: vertices are
  * joined by exact equality of their coordinates in a hash table, edges are
  * matched in lists by their lower point, and faces joined at an edge are
- * united into surfaces with union-find. */
+ * united into surfaces with union-find.  On several threads each welds and
+ * matches a run of faces, and the edges between points two runs share are
+ * sorted and matched at the end (n log n in those: few for a mesh in its
+ * own order; a soup in no order is done on one thread). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -91,7 +94,7 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_
     threads = closed_threads(threads);
     const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
     return n * sizeof(surface)                          /* per surface (at most n)    */
-         + (size_t)threads * (n + 2) * sizeof(surface_part) /* each thread's part of them */
+         + (n + 2) * sizeof(surface_part)               /* one thread's part of them   */
          + nv * sizeof(double)                          /* the faces' volume terms     */
          + n * sizeof(double)                           /* and their areas             */
          + nv * sizeof(deferred_edge)                   /* edges between threads' points */
@@ -238,7 +241,8 @@ typedef struct weld_share {
     int32_t *parent;
     uint8_t *bad;
     const struct weld_share *all;
-    int32_t threads, n_points;
+    int32_t threads, n_points, n_shared;
+    int32_t every;           /* share_run looks up every such point (1: all) */
     double lo[3], hi[3];     /* the box of its vertices */
 } weld_share;
 
@@ -280,8 +284,13 @@ static int32_t held_from(const double *xyz, const double *p, const int32_t *tabl
 
 enum { SHARE_BATCH = 32 };
 
-/* Each of its points looked up in the other threads' tables (those whose
- * box it is in), its first vertices in order, SHARE_BATCH at a time: the
+/* One point in this many is looked up first, to tell a mesh in its own
+ * order (few points shared between runs) from a soup. */
+enum { SHARE_SAMPLE = 16 };
+
+/* Each of its points (or every w->every-th) looked up in the other
+ * threads' tables (those whose box it is in), its first vertices in order,
+ * SHARE_BATCH at a time: the
  * slots of a batch are fetched into the cache, then the vertices they
  * hold, and then they are compared (a third of the time, one by one). */
 static void *share_run(void *arg)
@@ -294,7 +303,7 @@ static void *share_run(void *arg)
         int nb = 0;
         for (; i < w->v_end && nb < SHARE_BATCH; i++)
             if (w->point[i] == next) {
-                batch[nb++] = i;
+                if (next % w->every == 0) batch[nb++] = i;
                 next++;
             }
         int32_t lowest[SHARE_BATCH];
@@ -327,6 +336,7 @@ static void *share_run(void *arg)
             const int32_t mine = w->point[batch[b]];
             w->everyone[w->v_begin + mine] = lowest[b];
             w->shared[w->v_begin + mine] = shared[b];
+            w->n_shared += shared[b];
         }
     }
     return NULL;
@@ -623,7 +633,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     surface *surfaces = (surface *)at;  /* doubles first: aligned */
     at += (size_t)n * sizeof(surface);
     surface_part *parts = (surface_part *)at;
-    at += (size_t)threads * ((size_t)n + 2) * sizeof(surface_part);
+    at += ((size_t)n + 2) * sizeof(surface_part);
     double *volume_terms = (double *)at;  /* (nv - 2 n of them) */
     at += (size_t)nv * sizeof(double);
     double *areas = (double *)at;
@@ -679,9 +689,34 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     *n_hidden = 0;
     for (int64_t f = 0; f < n; f++) parent[f] = (int32_t)f;
     memset(bad, 0, (size_t)n);
-    if (threads > 1) ht__run_threads(threads, share_run, shares, sizeof shares[0]);
-    ht__run_threads(threads, match_run, shares, sizeof shares[0]);
-    if (threads > 1) match_deferred(shares, threads, deferred_edges, parent, bad);
+    int32_t match_threads = threads;
+    if (threads > 1) {
+        /* A sample of the points first: how many do other runs have too? */
+        int64_t n_shared = 0, n_sampled = 0;
+        for (int32_t t = 0; t < threads; t++) shares[t].every = SHARE_SAMPLE;
+        ht__run_threads(threads, share_run, shares, sizeof shares[0]);
+        for (int32_t t = 0; t < threads; t++) {
+            n_shared += shares[t].n_shared;
+            n_sampled += (shares[t].n_points + SHARE_SAMPLE - 1) / SHARE_SAMPLE;
+            shares[t].n_shared = 0;
+            shares[t].every = 1;
+        }
+        if (n_shared <= n_sampled / 8) {
+            ht__run_threads(threads, share_run, shares, sizeof shares[0]);
+        } else {
+            /* Faces in no order (a soup of triangles): most edges would be
+             * put by, and matched on one thread at the end in n log n.
+             * Welded again on one thread instead, for the same answer. */
+            weld_share *w = &shares[0];
+            w->f_begin = 0, w->f_end = n, w->v_begin = 0, w->v_end = nv;
+            w->table = tables;
+            w->slots = table_slots((size_t)nv);  /* (within tables_slots) */
+            w->threads = match_threads = 1;
+            weld_run(w);
+        }
+    }
+    ht__run_threads(match_threads, match_run, shares, sizeof shares[0]);
+    if (match_threads > 1) match_deferred(shares, match_threads, deferred_edges, parent, bad);
 
     /* The surfaces, numbered in the order of their first faces: a root face
      * comes before the rest of its surface (unite keeps the lower number),
@@ -731,27 +766,34 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     int32_t n_candidates = 0;
     for (int32_t k = 0; k < n_surfaces; k++) surfaces[k].part = surfaces[k].ok ? n_candidates++ : -1;
     if (n_candidates == 0) return HT_OK;  /* nothing hidden */
+    /* Each thread's part of the candidates, two apart (a mesh's one part on
+     * each thread, side by side, would pass its cache line between the
+     * cores at every face), where the vertex tables and edge lists were:
+     * as many threads as that room takes, one at least (its own room). */
+    const size_t part_room = (size_t)((char *)(edges + nv) - (char *)deferred_edges);
+    const size_t per_part = ((size_t)n_candidates + 2) * sizeof(surface_part);
+    int32_t face_threads = threads;
+    while (face_threads > 1 && (size_t)face_threads * per_part > part_room) face_threads--;
+    if (face_threads > 1) parts = (surface_part *)(void *)deferred_edges;  /* (8-byte aligned) */
     face_pass passes[HT_MAX_THREADS];
-    for (int32_t t = 0; t < threads; t++) {
+    for (int32_t t = 0; t < face_threads; t++) {
         face_pass *fp = &passes[t];
         fp->in = in;
         fp->surface_of = surface_of;
         fp->surfaces = surfaces;
         fp->n_candidates = n_candidates;
-        /* (two apart: a mesh's one part on each thread, side by side, would
-         * pass its cache line between the cores at every face) */
         fp->part = parts + (size_t)t * ((size_t)n_candidates + 2);
         fp->volume_terms = volume_terms;
         fp->areas = areas;
         fp->bad = bad;
-        fp->f_begin = n * t / threads;  /* (n <= INT32_MAX: no overflow) */
-        fp->f_end = n * (t + 1) / threads;
+        fp->f_begin = n * t / face_threads;  /* (n <= INT32_MAX: no overflow) */
+        fp->f_end = n * (t + 1) / face_threads;
     }
-    ht__run_threads(threads, face_pass_run, passes, sizeof passes[0]);
+    ht__run_threads(face_threads, face_pass_run, passes, sizeof passes[0]);
     for (int32_t k = 0; k < n_surfaces; k++) {
         surface *s = &surfaces[k];
         if (!s->ok) continue;
-        for (int32_t t = 0; t < threads; t++) {
+        for (int32_t t = 0; t < face_threads; t++) {
             const surface_part *p = &passes[t].part[s->part];
             s->ok &= p->ok;
             for (int d = 0; d < 3; d++) {

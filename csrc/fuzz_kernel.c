@@ -393,19 +393,20 @@ static void check_back_faces(const ht_back_faces_input *given, int32_t threads)
         int64_t marked = 0;
         for (int64_t k = 0; k < in.n_polygons; k++) marked += hidden[k] != 0;
         if (marked != count) fail("ht_hidden_back_faces: count disagrees with the flags");
-        if (threads > 1) {  /* the same faces as on one thread */
-            in.threads = 1;
-            const size_t one = ht_back_faces_scratch_size(in.n_polygons, in.n_vertices, 1);
-            void *scratch1 = xmalloc(one);
-            uint8_t *hidden1 = xmalloc((size_t)in.n_polygons + 1);
-            int64_t count1 = -1;
-            if (ht_hidden_back_faces(&in, scratch1, one, hidden1, &count1) != HT_OK || count1 != count
-                || memcmp(hidden, hidden1, (size_t)in.n_polygons) != 0)
-                fail("ht_hidden_back_faces: another answer on one thread");
-            free(hidden1);
-            free(scratch1);
-            in.threads = threads;
-        }
+    }
+    if (threads > 1) {  /* the same status, and faces, as on one thread */
+        in.threads = 1;
+        const size_t one = ht_back_faces_scratch_size(in.n_polygons, in.n_vertices, 1);
+        void *scratch1 = xmalloc(one);
+        uint8_t *hidden1 = xmalloc((size_t)in.n_polygons + 1);
+        int64_t count1 = -1;
+        const int status1 = ht_hidden_back_faces(&in, scratch1, one, hidden1, &count1);
+        if (status1 != status
+            || (status == HT_OK && (count1 != count || memcmp(hidden, hidden1, (size_t)in.n_polygons) != 0)))
+            fail("ht_hidden_back_faces: another answer on one thread");
+        free(hidden1);
+        free(scratch1);
+        in.threads = threads;
     }
     if (size > 1 && ht_hidden_back_faces(&in, scratch, size - 1, hidden, &count) != HT_ERR_SCRATCH)
         fail("ht_hidden_back_faces took too little scratch");
@@ -596,17 +597,18 @@ static void project_polygons(reader *r, const double *xy, const int64_t *offsets
             for (int d = 0; d < 3; d++)
                 if (!isfinite(out.planes[3 * k + d])) fail("ht_project: a plane not finite");
         }
-        if (threads > 1) {  /* the same output as on one thread */
-            const size_t one_size = ht_project_scratch_size(offsets, n, nv, 1);
-            void *one_scratch = xmalloc(one_size);
-            ht_projection one;
-            new_projection(&one, n, capacity);
-            if (ht_project(points, nv, offsets, n, flags, &view, 1, one_scratch, one_size, &one) != HT_OK
-                || !same_projection(&out, &one))
-                fail("ht_project: another output on one thread");
-            free_projection(&one);
-            free(one_scratch);
-        }
+    }
+    if (threads > 1) {  /* the same output, and status, as on one thread (but several may want more room) */
+        const size_t one_size = ht_project_scratch_size(offsets, n, nv, 1);
+        void *one_scratch = xmalloc(one_size);
+        ht_projection one;
+        new_projection(&one, n, capacity);
+        const int one_status = ht_project(points, nv, offsets, n, flags, &view, 1, one_scratch, one_size, &one);
+        const int room_only = status == HT_ERR_CAPACITY && one_status == HT_OK && capacity < 2 * nv + 2;
+        if ((one_status != status && !room_only) || (status == HT_OK && !same_projection(&out, &one)))
+            fail("ht_project: another output or status on one thread");
+        free_projection(&one);
+        free(one_scratch);
     }
     if (size > 1 && status != HT_ERR_NONFINITE
         && ht_project(points, nv, offsets, n, flags, &view, threads, scratch, size - 1, &out) != HT_ERR_SCRATCH)

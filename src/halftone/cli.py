@@ -120,8 +120,8 @@ def main():
               help="Also write the subdivision's squares drawn over the picture (as the paper's "
                    "Figures 1a and 1b); one scene only.")
 @click.option("--threads", default="auto", show_default=True, metavar="N|auto",
-              help="Threads for one render's subdivision (tiles, or rows for scanline), scan and "
-                   "shading, 1-64; "
+              help="Threads for one render's geometry (closed surfaces, projection), subdivision "
+                   "(tiles, or rows for scanline), scan and shading, 1-64; "
                    "auto: one per core for a single scene of 256 polygons or more, the cores "
                    "shared out among --jobs otherwise. The picture is the same for any number.")
 @click.option("--cull/--no-cull", default=True, show_default=True,

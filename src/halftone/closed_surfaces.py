@@ -51,8 +51,9 @@ def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
     vertices (m, 3) and offsets (n+1,) are the scene's world polygons and
     ``view`` a camera.View; ``opaque`` (bool (n,)) marks the polygons that
     hide what is behind them (all, when None).  The work is in C
-    (csrc/closed.c), linear in the polygons, its pass over the faces shared
-    among ``threads`` (the same answer on any number).  ``limits``: those in
+    (csrc/closed.c), near linear in the polygons, shared among ``threads``
+    (runs of faces welded and matched each on its own, then the edges
+    between them; the same answer on any number).  ``limits``: those in
     force (read from the environment when None).
     """
     return kernel.hidden_back_faces(vertices, offsets, view.eye, view.basis[2], view.perspective,

@@ -180,7 +180,7 @@ def renumbered(records: np.ndarray, fields, lookup: np.ndarray) -> np.ndarray:
     out = copy_records(records)
     for name in fields:
         column = out[name]
-        column[...] = np.take(lookup, column, mode="wrap")  # (-1 wraps to the last)
+        column[...] = np.take(lookup, column)  # (-1 takes the last; one out of range raises)
     return out
 
 

@@ -64,10 +64,9 @@ def peak_memory_bytes(scene_dict: dict, options=None) -> int:
     few bytes of interpreter state at most.
     """
     from halftone.image import encode_png, to_uint8
+    from halftone.kernel import release_scratch
     from halftone.render import render
     from halftone.scene import parse_scene
-
-    from halftone.kernel import release_scratch
 
     release_scratch()  # (else scratch kept from an earlier render goes uncounted)
     gc.collect()

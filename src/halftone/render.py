@@ -35,7 +35,7 @@ class RenderOptions:
     height: Optional[int] = None
     method: str = DEFAULT_METHOD          # the decision procedure: "quad", "edge" or "scanline"
     devices: kernel.Devices = kernel.Devices()   # the inherited-information devices in use
-    threads: Optional[int] = None         # threads for the subdivision (None: automatic_threads); same picture for any number
+    threads: Optional[int] = None         # threads for geometry, subdivision, scan, shading (None: automatic); same picture for any number
     max_threads: Optional[int] = None     # the most the automatic choice may take (a batch shares the cores out)
     aa: object = 0                        # anti-aliasing: 0..8 levels below pixel size, or "exact"
     mode: Optional[str] = None            # display mode: "lines", "gray", "color", "specular", "flat" (modes.py)
@@ -264,9 +264,9 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         scene_segments, scene_fragments = kernel.copy_records(segments), kernel.copy_records(fragments)
     else:
         lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
-        ids = np.take(lookup, kernel_ids, mode="wrap")  # -1 takes the last
+        ids = np.take(lookup, kernel_ids)  # -1 takes the last (and one out of range raises)
         scene_entries = entries.copy()
-        scene_entries[:, 4] = np.take(lookup, entries[:, 4], mode="wrap")
+        scene_entries[:, 4] = np.take(lookup, entries[:, 4])
         scene_segments = kernel.renumbered(segments, ("left", "right"), lookup)
         scene_fragments = kernel.renumbered(fragments, ("polygon",), lookup)
     times["shade"] = time.perf_counter() - t
