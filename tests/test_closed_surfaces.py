@@ -286,22 +286,22 @@ def test_a_surface_whose_first_face_is_tiny_keeps_its_front_faces():
         assert not (hidden[k] and np.sign(volume) * np.dot(normal, p[0] - eye) < 0), f"front face {k} hidden"
 
 
-def test_surfaces_of_one_and_two_faces_and_shuffled_meshes_on_any_number_of_threads():
-    """The threads' parts of the surfaces, and edges between their runs of
-    faces: many tiny closed surfaces (a face folded onto itself, two faces
-    back to back, tetrahedra), and a mesh whose faces come in shuffled
-    order, so that most edges join faces of two threads."""
-    rng = np.random.default_rng(5)
+def _tiny_surfaces(rng):
+    """Closed surfaces of one face (folded onto itself), two (back to back)
+    and four (tetrahedra), some flipped inside out."""
     polygons = []
     for _ in range(40):
         a, b, c = rng.normal(size=(3, 3)) + [0, 0, -6]
-        polygons += [[a, b, c, b], [a, b, c], [a, c, b]]  # folded; back to back
+        polygons += [[a, b, c, b], [a, b, c], [a, c, b]]
     tetra = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     for k in range(30):
         p = tetra * 0.3 + rng.normal(size=3) + [0, 0, -6]
-        polygons += [[p[0], p[2], p[1]], [p[0], p[1], p[3]], [p[1], p[2], p[3]], [p[0], p[3], p[2]]]
-    mesh = [np.array(t) + [0, 0, -6] for t in torus_mesh(30, 14)]
-    polygons += [mesh[i] for i in rng.permutation(len(mesh))]
+        faces = [[p[0], p[2], p[1]], [p[0], p[1], p[3]], [p[1], p[2], p[3]], [p[0], p[3], p[2]]]
+        polygons += [f[::-1] for f in faces] if k % 3 == 0 else faces
+    return polygons
+
+
+def _same_on_any_number_of_threads(polygons):
     vertices = np.array([p for f in polygons for p in f], float)
     offsets = np.cumsum([0] + [len(f) for f in polygons]).astype(np.int64)
     eye, forward = np.zeros(3), np.array([0.0, 0.0, -1.0])
@@ -310,3 +310,21 @@ def test_surfaces_of_one_and_two_faces_and_shuffled_meshes_on_any_number_of_thre
     for threads in (1, 2, 3, 5, 8, 64):
         got = kernel.hidden_back_faces(vertices, offsets, eye, forward, True, 0.001, threads=threads)
         assert np.array_equal(got, want), threads
+
+
+def test_meshes_in_their_order_on_any_number_of_threads():
+    """Each thread a run of a mesh's faces: the edges along the cuts between
+    runs are matched at the end (tiny surfaces after the meshes, some
+    spread over two runs)."""
+    rng = np.random.default_rng(4)
+    meshes = [np.array(t) + [dx, 0, -6] for dx in (-1.5, 1.5) for t in torus_mesh(60, 30)]
+    _same_on_any_number_of_threads(meshes + _tiny_surfaces(rng))
+
+
+def test_a_soup_of_faces_on_any_number_of_threads():
+    """Faces in no order (most points in several threads' runs: welded on
+    one thread instead), and tiny closed surfaces among them."""
+    rng = np.random.default_rng(5)
+    mesh = [np.array(t) + [0, 0, -6] for t in torus_mesh(30, 14)]
+    polygons = _tiny_surfaces(rng) + mesh
+    _same_on_any_number_of_threads([polygons[i] for i in rng.permutation(len(polygons))])
