@@ -164,6 +164,7 @@ FRAGMENT_DTYPE = np.dtype([("weight", "<f8"), ("x", "<i4"), ("y", "<i4"), ("poly
                            ("unused", "<i4")])
 assert FRAGMENT_DTYPE.itemsize == ffi.sizeof("ht_fragment")
 
+
 def copy_records(records: np.ndarray) -> np.ndarray:
     """A copy of a 1-d record array (SEGMENT_DTYPE, FRAGMENT_DTYPE): its bytes
     copied as bytes, some eight times as fast as numpy's copy of a

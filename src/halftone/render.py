@@ -156,10 +156,10 @@ def shade_threads(pixels: int, options: "RenderOptions") -> int:
 
 #: Scene polygons from which the geometry (welding, matching edges and the
 #: pass over the faces for the back faces; the projection) is shared among
-#: the cores.  Measured on tori at
-#: 160x120, one thread against two: 1.13 against 1.19 ms at 10k triangles,
-#: 2.12 against 2.04 at 20k, 3.19 against 2.86 at 30k, 10.5 against 8.6 at
-#: 100k.
+#: the cores.  Measured on tori at 160x120 with the pass over the faces and
+#: the projection shared, one thread against two: 1.13 against 1.19 ms at
+#: 10k triangles, 2.12 against 2.04 at 20k, 3.19 against 2.86 at 30k, 10.5
+#: against 8.6 at 100k.
 GEOMETRY_THREADS_MIN_POLYGONS = 24000
 
 
