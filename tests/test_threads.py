@@ -3,6 +3,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from halftone.bench_scenes import mesh_1k
@@ -142,12 +143,15 @@ def test_scenes_side_by_side_share_the_cores(tmp_path):
         assert stats["threads"] == max(1, available_cores() // 2)
 
 
-def test_lit_pictures_are_shaded_on_every_core_from_a_size_on():
+@pytest.mark.parametrize("threads_for, minimum", [(shade_threads, SHADE_THREADS_MIN_PIXELS),
+                                                  (geometry_threads, GEOMETRY_THREADS_MIN_POLYGONS)])
+def test_shading_and_geometry_take_every_core_from_a_size_on(threads_for, minimum):
+    # lit shading from a number of pixels, the geometry from a number of polygons
     cores = min(64, available_cores())
-    assert shade_threads(SHADE_THREADS_MIN_PIXELS - 1, RenderOptions()) == 1
-    assert shade_threads(SHADE_THREADS_MIN_PIXELS, RenderOptions()) == cores
-    assert shade_threads(SHADE_THREADS_MIN_PIXELS, RenderOptions(max_threads=1)) == 1
-    assert shade_threads(10, RenderOptions(threads=3)) == 3  # the render's own, as asked
+    assert threads_for(minimum - 1, RenderOptions()) == 1
+    assert threads_for(minimum, RenderOptions()) == cores
+    assert threads_for(minimum, RenderOptions(max_threads=1)) == 1
+    assert threads_for(10, RenderOptions(threads=3)) == 3  # the render's own, as asked
 
 
 def test_a_lit_picture_is_the_same_on_any_number_of_threads():
@@ -160,14 +164,6 @@ def test_a_lit_picture_is_the_same_on_any_number_of_threads():
         many = render(scene, RenderOptions(width=200, height=150, threads=threads, aa=2))
         assert many.image.tobytes() == one.image.tobytes()
         assert many.stats["shading"] == one.stats["shading"]
-
-
-def test_the_geometry_of_big_scenes_takes_every_core():
-    cores = min(64, available_cores())
-    assert geometry_threads(GEOMETRY_THREADS_MIN_POLYGONS - 1, RenderOptions()) == 1
-    assert geometry_threads(GEOMETRY_THREADS_MIN_POLYGONS, RenderOptions()) == cores
-    assert geometry_threads(GEOMETRY_THREADS_MIN_POLYGONS, RenderOptions(max_threads=1)) == 1
-    assert geometry_threads(10, RenderOptions(threads=3)) == 3  # the render's own, as asked
 
 
 def test_a_big_mesh_is_the_same_with_its_geometry_on_any_number_of_threads():
