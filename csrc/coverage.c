@@ -59,6 +59,8 @@ void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, in
     c->max_exact_candidates = HT_AA_MAX_EXACT_CANDIDATES;
     c->n_acc = 0;
     c->tests = 0;
+    c->fallbacks = 0;
+    c->edge_to_edge = 0;
 }
 
 static inline double key_at(const ht__coverage *c, int32_t k, double x, double y)
@@ -835,6 +837,110 @@ static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, i
     return 1;
 }
 
+/* --- Faces meeting edge to edge ------------------------------------------ */
+
+/* Whether the segment pq may meet the open square (x0, x1) x (y0, y1): its
+ * box overlaps the square's and, unless an end is inside, its line has
+ * corners on both sides.  (A line within rounding of a corner, cutting a
+ * sliver of some 1e-30 of the square, may be taken as passing it by.) */
+static int may_enter(const double *p, const double *q, double x0, double y0, double x1, double y1)
+{
+    if (ht__fmax(p[0], q[0]) <= x0 || ht__fmin(p[0], q[0]) >= x1
+        || ht__fmax(p[1], q[1]) <= y0 || ht__fmin(p[1], q[1]) >= y1)
+        return 0;
+    if ((p[0] > x0 && p[0] < x1 && p[1] > y0 && p[1] < y1)
+        || (q[0] > x0 && q[0] < x1 && q[1] > y0 && q[1] < y1))
+        return 1;
+    const double o[4] = {orient(p[0], p[1], q[0], q[1], x0, y0), orient(p[0], p[1], q[0], q[1], x1, y0),
+                         orient(p[0], p[1], q[0], q[1], x1, y1), orient(p[0], p[1], q[0], q[1], x0, y1)};
+    const int above = (o[0] > 0) + (o[1] > 0) + (o[2] > 0) + (o[3] > 0);
+    const int below = (o[0] < 0) + (o[1] < 0) + (o[2] < 0) + (o[3] < 0);
+    return above > 0 && below > 0;
+}
+
+enum { TILE_MAX_EDGES = 128, TILE_SLOTS = 256 };  /* (slots: a power of two, over twice the edges) */
+
+typedef struct tile_edge {
+    uint64_t ends[4];  /* the bits of x, y of the lesser end (by x, then y), then the other's */
+    int balance;       /* the times it is run from the lesser end, less those from the other */
+} tile_edge;
+
+static inline uint64_t bits_of(double v)
+{
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+/* Whether the convex candidates cand[0 .. n) (no surrounder; all turning
+ * one way) cover every point of the square the same number of times.
+ * Their winding numbers there, summed, change only across an edge: crossing
+ * an edge run as often one way as the other changes the sum by as much up
+ * as down, which is where two faces meet edge to edge.  If every edge that
+ * enters the square is so (the very same points, bit for bit, as a mesh's
+ * shared vertices give), the sum is the same all over it, and with one turn
+ * it counts the faces over each point: their parts' areas add up to that
+ * many squares.  (Of two turns, a face and its reverse would cancel.)
+ * Edges that differ in a bit, or meet in a T, are not matched: the caller
+ * then takes the pixel the longer way. */
+static int tiles_square(const ht__coverage *c, const square_parts *sp, int n)
+{
+    tile_edge edges[TILE_MAX_EDGES];
+    int16_t slot_edge[TILE_SLOTS];
+    memset(slot_edge, 0xff, sizeof slot_edge);  /* -1: empty */
+    int n_edges = 0;
+    const double x0 = sp->x0, y0 = sp->y0, x1 = x0 + sp->size, y1 = y0 + sp->size;
+    for (int i = 0; i < n; i++) {
+        const int64_t b = c->offsets[sp->cand[i]], e = c->offsets[sp->cand[i] + 1];
+        for (int64_t v = b; v < e; v++) {
+            const double *p = c->xy + 2 * v, *q = c->xy + 2 * (v + 1 < e ? v + 1 : b);
+            if (!may_enter(p, q, x0, y0, x1, y1)) continue;
+            const int from_lesser = p[0] < q[0] || (p[0] == q[0] && p[1] < q[1]);
+            const double *lo = from_lesser ? p : q, *hi = from_lesser ? q : p;
+            const uint64_t k0 = bits_of(lo[0]), k1 = bits_of(lo[1]), k2 = bits_of(hi[0]),
+                           k3 = bits_of(hi[1]);
+            const uint64_t mix = 0x9E3779B97F4A7C15u;
+            const uint64_t h = ((((k0 * mix) ^ k1) * mix ^ k2) * mix ^ k3) * mix;
+            for (unsigned slot = (unsigned)(h >> 56);; slot = (slot + 1) & (TILE_SLOTS - 1)) {
+                const int at = slot_edge[slot];
+                if (at < 0) {
+                    if (n_edges == TILE_MAX_EDGES) return 0;
+                    tile_edge *t = &edges[n_edges];
+                    t->ends[0] = k0;
+                    t->ends[1] = k1;
+                    t->ends[2] = k2;
+                    t->ends[3] = k3;
+                    t->balance = from_lesser ? 1 : -1;
+                    slot_edge[slot] = (int16_t)n_edges++;
+                    break;
+                }
+                tile_edge *t = &edges[at];
+                if (t->ends[0] == k0 && t->ends[1] == k1 && t->ends[2] == k2 && t->ends[3] == k3) {
+                    t->balance += from_lesser ? 1 : -1;
+                    break;
+                }
+            }
+        }
+    }
+    for (int i = 0; i < n_edges; i++)
+        if (edges[i].balance != 0) return 0;
+    return 1;
+}
+
+/* The areas seen[0 .. n) of cand[] added to c->acc_*, and the background's
+ * rest; `covered`, the sum of those over `negligible`.  Less than that is
+ * the residue of rounding, where a face's part in front cancels all of it:
+ * no fragment for it (nor for the background). */
+static int add_seen(ht__coverage *c, const int32_t *cand, const double *seen, int n, double size,
+                    double covered)
+{
+    const double negligible = 1e-12 * size * size;
+    for (int i = 0; i < n; i++)
+        if (seen[i] > negligible) add(c, cand[i], seen[i]);
+    if (size * size - covered > negligible) add(c, -1, size * size - covered);
+    return 1;
+}
+
 static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
                           const int32_t *cand, const uint8_t *surrounds, int n)
 {
@@ -847,7 +953,8 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
     sp->surrounds = surrounds;
     const double x1 = x0 + size, y1 = y0 + size;
     const double corners[8] = {x0, y0, x1, y0, x1, y1, x0, y1};
-    double key_size = 0;  /* of the terms of the keys: their rounding's scale */
+    int same_turn = 1;    /* (and no surrounder) */
+    double part_sum = 0;
     for (int i = 0; i < n; i++) {
         const int64_t b = c->offsets[cand[i]], e = c->offsets[cand[i] + 1];
         sp->turn[i] = 0;
@@ -855,6 +962,7 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             memcpy(sp->part[i], corners, sizeof corners);
             sp->part_m[i] = 4;
             sp->part_area[i] = size * size;
+            same_turn = 0;
         } else {
             if (e - b > SIMPLE_MAX_VERTICES) return 0;
             sp->turn[i] = convex_turn(c->xy, b, e);
@@ -862,7 +970,28 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             sp->part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, sp->part[i]);
             if (sp->part_m[i] < 0) return 0;
             sp->part_area[i] = sp->part_m[i] > 0 ? outline_area(sp->part[i], sp->part_m[i], x0, y0) : 0;
+            same_turn &= sp->turn[i] == sp->turn[0];
         }
+        part_sum += sp->part_area[i];
+    }
+    const double negligible = 1e-12 * size * size;
+    double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
+
+    /* A mesh's faces meeting edge to edge and covering the square once
+     * between them (most of a dense mesh's pixels; tiles_square) overlap
+     * nowhere: each is seen in all of its part, with no depth asked.  (Parts
+     * that cover it once add up to it; twice, to twice.) */
+    if (same_turn && fabs(part_sum - size * size) <= 1e-6 * size * size && tiles_square(c, sp, n)) {
+        for (int i = 0; i < n; i++) {
+            seen[i] = sp->part_area[i];
+            covered += seen[i] > negligible ? seen[i] : 0;
+        }
+        c->edge_to_edge++;
+        return add_seen(c, cand, seen, n, size, covered);
+    }
+
+    double key_size = 0;  /* of the terms of the keys: their rounding's scale */
+    for (int i = 0; i < n; i++) {
         sp->key_lo[i] = INFINITY;
         sp->key_hi[i] = -INFINITY;
         double *box = sp->boxes + 4 * i;
@@ -895,7 +1024,6 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
         }
         order[at] = i;
     }
-    const double negligible = 1e-12 * size * size;
     int m = 0;
     double sum = 0, farthest = -INFINITY;
     while (m < n && sum < size * size - negligible) {
@@ -906,9 +1034,6 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
     while (m < n && sp->key_lo[order[m]] <= farthest + 1e-12 * key_size)
         farthest = ht__fmax(farthest, sp->key_hi[order[m++]]);
 
-    /* Less than `negligible` is the residue of rounding, where a face's part
-     * in front cancels all of it: no fragment for it (nor for the background). */
-    double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
     int filled = 0;
     if (m < n) {
         if (!seen_areas(c, sp, order, m, seen)) return 0;
@@ -921,10 +1046,7 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
         covered = 0;
         for (int i = 0; i < n; i++) covered += seen[i] > negligible ? seen[i] : 0;
     }
-    for (int i = 0; i < n; i++)
-        if (seen[i] > negligible) add(c, cand[i], seen[i]);
-    if (size * size - covered > negligible) add(c, -1, size * size - covered);
-    return 1;
+    return add_seen(c, cand, seen, n, size, covered);
 }
 
 /* Do the exact shares found add up to the pixel, each in [0, 1]?  To
@@ -945,6 +1067,7 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
 {
     c->n_acc = 0;
     c->fallbacks = 0;
+    c->edge_to_edge = 0;
     const int levels = c->aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : c->aa;
     const double sample = ldexp(1.0, -levels);
     if (c->aa == HT_AA_EXACT && n > 2 * c->max_exact_candidates) {
@@ -960,6 +1083,7 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
          * overflow): the pixel sampled 16 x 16 instead, whose shares add up
          * to it by construction. */
         c->n_acc = 0;
+        c->edge_to_edge = 0;
         c->aa = HT_AA_EXACT_FALLBACK;
         sample_square(c, px, py, 1.0, sample, cand, surrounds, n, 0, classified);
         c->aa = HT_AA_EXACT;
@@ -1003,6 +1127,7 @@ int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n, int clas
     stats->aa_pixels++;
     stats->aa_tests += c->tests;
     if (c->aa == HT_AA_EXACT && !exact) stats->aa_exact_fallbacks++;
+    if (c->edge_to_edge > 0) stats->aa_edge_to_edge++;
     for (int i = 0; i < c->n_acc; i++) {
         if (!(c->acc_area[i] > 0)) continue;  /* candidates hidden everywhere in it */
         const int status = ht__push_fragment(out, px, py, c->acc_polygon[i], c->acc_area[i]);

@@ -172,6 +172,7 @@ typedef struct ht_stats {
     int64_t aa_tests;                   /* classifications below pixel size         */
     int64_t aa_exact_fallbacks;         /* exact pixels too full, sampled instead   */
     int64_t between_pixel_centres;      /* polygons left out: no pixel centre in their box (aa 0) */
+    int64_t aa_edge_to_edge;            /* exact pixels whose faces met edge to edge */
 } ht_stats;
 
 void ht_default_options(ht_options *options);

@@ -170,6 +170,7 @@ typedef struct ht__coverage {
     int max_exact_candidates;
     int64_t tests;
     int64_t fallbacks;           /* sub-squares exact had to sample (this pixel) */
+    int64_t edge_to_edge;        /* squares whose faces met edge to edge (this pixel) */
 } ht__coverage;
 
 /* Bytes of scratch a coverage context needs (0 without anti-aliasing). */

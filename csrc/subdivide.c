@@ -1324,6 +1324,7 @@ void ht__add_stats(ht_stats *into, const ht_stats *from)
     into->aa_pixels += from->aa_pixels;
     into->aa_tests += from->aa_tests;
     into->aa_exact_fallbacks += from->aa_exact_fallbacks;
+    into->aa_edge_to_edge += from->aa_edge_to_edge;
 }
 
 /* What a job is expected to cost: the polygons it holds. */

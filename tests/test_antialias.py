@@ -197,7 +197,7 @@ def test_threads_change_nothing_with_anti_aliasing(method, aa):
         assert np.array_equal(one.image, many.image)
         assert one.display_file.entries.tobytes() == many.display_file.entries.tobytes()
         assert one.display_file.fragments.tobytes() == many.display_file.fragments.tobytes()
-        for name in ("aa_pixels", "aa_tests", "aa_exact_fallbacks"):
+        for name in ("aa_pixels", "aa_tests", "aa_exact_fallbacks", "aa_edge_to_edge"):
             assert one.stats[name] == many.stats[name]
 
 
@@ -231,6 +231,88 @@ def test_faces_meeting_edge_to_edge_share_a_pixel_exactly(method):
     image = render(parse_scene(flat([lower, upper])), RenderOptions(aa="exact", method=method)).image
     assert abs(image[3, 4] - 0.75) < 1e-12   # x in [0, 1], y in [0, 1]: halved by y = x
     assert image[3, 2] == 0.5                # x in [-2, -1], y in [0, 1]: above it
+
+
+def tri(a, b, c, z=0.0, color=1.0):
+    return {"vertices": [[*a, z], [*b, z], [*c, z]], "color": color}
+
+
+def fan(apex, z=0.0, colors=(0.1, 0.3, 0.6, 0.9)):
+    """Four triangles from ``apex`` to the sides of the pixel x, y in [0, 1]
+    (image[3, 4]), counter-clockwise, meeting edge to edge along the spokes."""
+    corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    return [tri(apex, corners[i], corners[(i + 1) % 4], z, color) for i, color in enumerate(colors)]
+
+
+def fan_value(apex, colors=(0.1, 0.3, 0.6, 0.9)):
+    x, y = apex  # the triangles on the bottom, right, top and left sides
+    return colors[0] * y / 2 + colors[1] * (1 - x) / 2 + colors[2] * (1 - y) / 2 + colors[3] * x / 2
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_faces_meeting_edge_to_edge_fill_a_pixel_in_their_own_areas(method):
+    # The spokes are edges each run once each way, so the faces cover the
+    # pixel once all over: each is seen in all of its part, no depth asked.
+    stats = render(parse_scene(flat(fan((0.3, 0.6)))), RenderOptions(aa="exact", method=method))
+    assert abs(stats.image[3, 4] - fan_value((0.3, 0.6))) < 1e-12
+    assert stats.stats["aa_edge_to_edge"] == 1
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_faces_that_only_nearly_meet_are_summed_by_depth(method):
+    # One spoke's end a billionth apart: not the same edge, so the pixel
+    # goes the way of overlapping faces, and its areas are exact all the same.
+    faces = fan((0.3, 0.6))
+    faces[1]["vertices"][0] = [0.3 + 1e-9, 0.6, 0.0]
+    result = render(parse_scene(flat(faces)), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - fan_value((0.3, 0.6))) < 1e-8
+    assert result.stats["aa_edge_to_edge"] == 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_faces_whose_areas_add_up_to_a_pixel_but_overlap_are_cut_by_depth(method):
+    # Strips x in [0, 0.6] (z = 1) and [0.4, 0.8] (z = 0): their parts add
+    # up to the pixel, but they overlap by 0.2 and leave 0.2 bare.  Their
+    # edges across the pixel are met by no other face.
+    front = rect(0.0, 0.6, -10, 10, z=1.0, color=1.0)
+    back = rect(0.4, 0.8, -10, 10, z=0.0, color=0.5)
+    result = render(parse_scene(flat([back, front])), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - (1.0 * 0.6 + 0.5 * 0.2)) < 1e-12
+    assert result.stats["aa_edge_to_edge"] == 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_two_layers_of_faces_meeting_edge_to_edge_are_not_one(method):
+    # Every spoke of two fans is run once each way, but the pixel is covered
+    # twice: the front fan alone is seen.
+    faces = fan((0.7, 0.2), z=0.0, colors=(1.0, 1.0, 1.0, 1.0)) + fan((0.3, 0.6), z=1.0)
+    result = render(parse_scene(flat(faces)), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - fan_value((0.3, 0.6))) < 1e-12
+    assert result.stats["aa_edge_to_edge"] == 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_face_turned_the_other_way_is_not_taken_for_a_mesh_neighbour(method):
+    # One triangle listed clockwise: its spokes run the same way as its
+    # neighbours'.  The faces still meet edge to edge; the areas are exact.
+    faces = fan((0.3, 0.6))
+    faces[2]["vertices"] = faces[2]["vertices"][::-1]
+    result = render(parse_scene(flat(faces)), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - fan_value((0.3, 0.6))) < 1e-12
+    assert result.stats["aa_edge_to_edge"] == 0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_face_and_its_reverse_over_one_half_are_not_a_tiling(method):
+    # The lower half of the pixel twice, once each way round: their edges
+    # are run once each way and their areas add up to the pixel, but their
+    # winding numbers cancel, and the half is covered twice.  The front one
+    # is seen in it; the other half is bare.
+    front = tri((0, 0), (1, 0), (1, 1), z=1.0, color=1.0)
+    back = tri((1, 1), (1, 0), (0, 0), z=0.0, color=0.5)
+    result = render(parse_scene(flat([back, front])), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - 0.5) < 1e-12
+    assert result.stats["aa_edge_to_edge"] == 0
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -217,7 +217,8 @@ class Devices:
 
 _STAT_FIELDS = ("classification_tests", "edge_tests", "depth_tests", "polygons_shelved",
                 "saved_by_three_part_list", "saved_by_shelving", "saved_by_one_edge_tags",
-                "one_line_squares", "aa_pixels", "aa_tests", "aa_exact_fallbacks")
+                "one_line_squares", "aa_pixels", "aa_tests", "aa_exact_fallbacks",
+                "aa_edge_to_edge")
 
 
 @dataclass(frozen=True)
