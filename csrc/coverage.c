@@ -25,6 +25,8 @@
  *   area is its width times its height at the slab's middle.  Both give the
  *   exact visible area of each polygon in the pixel, to rounding. */
 
+enum { TURN_NOT_KNOWN = 2 };  /* in ht__coverage.turns, beside convex_turn's -1, 0, 1 */
+
 static int max_levels(int aa)
 {
     return aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : aa;
@@ -37,7 +39,8 @@ size_t ht__coverage_scratch_size(int64_t n_polygons, int aa)
     return (HT_AA_MAX_LINES * sizeof(ht__line)
             + (HT_AA_MAX_EVENTS + 2 + HT_AA_MAX_LINES) * sizeof(double)
             + (n + 1) * (sizeof(double) + sizeof(int32_t))
-            + (levels + 2) * n * (sizeof(int32_t) + sizeof(uint8_t)) + 64 + 15) & ~(size_t)15;
+            + (levels + 2) * n * (sizeof(int32_t) + sizeof(uint8_t)) + n * sizeof(int8_t)
+            + 64 + 15) & ~(size_t)15;
 }
 
 void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, int aa)
@@ -56,6 +59,8 @@ void ht__coverage_lay_out(ht__coverage *c, char *scratch, int64_t n_polygons, in
     c->stack = c->cand + n;
     c->cand_surrounds = (uint8_t *)(c->stack + (levels + 1) * n);
     c->stack_surrounds = c->cand_surrounds + n;
+    c->turns = (int8_t *)(c->stack_surrounds + (levels + 1) * n);
+    if (aa == HT_AA_EXACT) memset(c->turns, TURN_NOT_KNOWN, n);  /* (the scratch may be another render's) */
     c->max_exact_candidates = HT_AA_MAX_EXACT_CANDIDATES;
     c->n_acc = 0;
     c->tests = 0;
@@ -965,7 +970,9 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             same_turn = 0;
         } else {
             if (e - b > SIMPLE_MAX_VERTICES) return 0;
-            sp->turn[i] = convex_turn(c->xy, b, e);
+            int8_t *turn = &c->turns[cand[i]];  /* (a face is a candidate of a few pixels) */
+            if (*turn == TURN_NOT_KNOWN) *turn = (int8_t)convex_turn(c->xy, b, e);
+            sp->turn[i] = *turn;
             if (sp->turn[i] == 0) return 0;
             sp->part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, sp->part[i]);
             if (sp->part_m[i] < 0) return 0;

@@ -9,7 +9,8 @@
  * ht_classify and ht_winding with any polygon number, and
  * ht_hidden_back_faces on those polygons lifted to 3-D and on tetrahedra, and
  * ht_project on them from any camera, and ht_share_coplanar_planes on their
- * planes, and ht_composite on made-up fragments, and ht_shade_lit on a
+ * planes, and ht_composite on made-up fragments, and ht_renumber_records on
+ * made-up records, and ht_shade_lit on a
  * made-up lighting model.  The kernel must return
  * a status, never crash, hang or read out of bounds (every buffer is a
  * malloc of exactly the size asked, so AddressSanitizer sees one byte over),
@@ -236,6 +237,15 @@ static void composite_made_up(reader *r)
         f->polygon = (int32_t)(take(r, 1) % 12) - 2;
         f->unused = 0;
     }
+    if (take(r, 1) % 2)  /* each pixel's fragments in one run, as the kernel writes them */
+        for (int64_t i = 1; i < n; i++)
+            for (int64_t j = i; j > 0 && (fragments[j - 1].y > fragments[j].y
+                                          || (fragments[j - 1].y == fragments[j].y
+                                              && fragments[j - 1].x > fragments[j].x)); j--) {
+                const ht_fragment t = fragments[j];
+                fragments[j] = fragments[j - 1];
+                fragments[j - 1] = t;
+            }
     for (size_t i = 0; i < (size_t)n * c; i++) values[i] = take_double(r, 1, (int)(take(r, 1) % 2));
     for (size_t i = 0; i < (size_t)rows * c; i++) table[i] = take_double(r, 1, (int)(take(r, 1) % 2));
     for (size_t i = 0; i < pixels * c; i++) image[i] = before[i] = 0.5;
@@ -253,6 +263,26 @@ static void composite_made_up(reader *r)
                 if (named[p] ? !(isnan(v) || (v >= 0 && v <= 1)) : v != before[p * c + k])
                     fail("ht_composite: a pixel out of [0, 1], or one not named changed");
             }
+        /* The sums as documented: each named pixel cleared, its fragments'
+         * products added in the list's order, then clipped; bit for bit. */
+        for (int64_t i = 0; i < n; i++)
+            for (size_t k = 0; k < c; k++)
+                before[((size_t)fragments[i].y * (size_t)width + (size_t)fragments[i].x) * c + k] = 0;
+        for (int64_t i = 0; i < n; i++) {
+            const int32_t polygon = fragments[i].polygon;
+            const double *v = by_table ? table + (size_t)(polygon == -1 ? rows - 1 : polygon) * c
+                                       : values + (size_t)i * c;
+            for (size_t k = 0; k < c; k++)
+                before[((size_t)fragments[i].y * (size_t)width + (size_t)fragments[i].x) * c + k]
+                    += fragments[i].weight * v[k];
+        }
+        for (size_t p = 0; p < pixels; p++)
+            for (size_t k = 0; k < c && named[p]; k++) {
+                double *v = &before[p * c + k];
+                *v = *v < 0 ? 0 : (*v > 1 ? 1 : *v);
+            }
+        if (pixels * c > 0 && memcmp(image, before, pixels * c * sizeof *image) != 0)
+            fail("ht_composite: the sums differ from the fragments added in their order");
         free(named);
     } else if (pixels * c > 0 && memcmp(image, before, pixels * c * sizeof *image) != 0) {
         fail("ht_composite: refused, but changed the image");
@@ -262,6 +292,52 @@ static void composite_made_up(reader *r)
     free(table);
     free(values);
     free(fragments);
+}
+
+/* ht_renumber_records on made-up records, fields and lookups: refused
+ * with nothing written, or a copy with exactly its fields mapped. */
+static void renumber_made_up(reader *r)
+{
+    const int64_t n = (int64_t)(take(r, 1) % 24) - 1, bytes = (int64_t)(take(r, 1) % 40) - 1;
+    const int32_t n_fields = (int32_t)(take(r, 1) % 7) - 1;
+    const int64_t rows = (int64_t)(take(r, 1) % 7) - 1;
+    const size_t size = n > 0 && bytes > 0 ? (size_t)(n * bytes) : 0;
+    uint8_t *records = xmalloc(size), *out = xmalloc(size), *before = xmalloc(size);
+    for (size_t i = 0; i < size; i++) records[i] = (uint8_t)(take(r, 1) % 4 == 0 ? 0xFF : take(r, 1) % 5);
+    for (size_t i = 0; i < size; i++) out[i] = before[i] = 0xA5;
+    int64_t offsets[6] = {0};
+    for (int32_t f = 0; f < n_fields && f < 6; f++) offsets[f] = (int64_t)(take(r, 1) % 44) - 2;
+    int32_t lookup[6] = {0};
+    for (int64_t i = 0; i < rows && i < 6; i++) lookup[i] = (int32_t)take(r, 4);
+    for (int64_t i = 0; i < n && bytes > 0; i++)  /* mostly numbers the lookup has, -1 among them */
+        for (int32_t f = 0; f < n_fields && f < 6; f++)
+            if (offsets[f] >= 0 && offsets[f] + 4 <= bytes && rows > 0 && take(r, 1) % 32 != 0) {
+                const int32_t v = (int32_t)(take(r, 1) % (uint64_t)rows) - 1;
+                memcpy(records + i * bytes + offsets[f], &v, sizeof v);
+            }
+    const int status = ht_renumber_records(records, out, n, bytes, offsets, n_fields, lookup, rows);
+    if (status != HT_OK && status != HT_ERR_ARGUMENT) fail("ht_renumber_records: unexpected status");
+    if (status != HT_OK) {
+        if (size && memcmp(out, before, size) != 0) fail("ht_renumber_records: refused, but wrote");
+    } else {
+        for (int64_t i = 0; i < n; i++)
+            for (int64_t b = 0; b < bytes; b++) {
+                int field = -1;
+                for (int32_t f = 0; f < n_fields; f++)
+                    if (b >= offsets[f] && b < offsets[f] + 4) field = f;
+                const size_t at = (size_t)(i * bytes + b);
+                if (field < 0 && out[at] != records[at]) fail("ht_renumber_records: a byte not of a field changed");
+            }
+        for (int64_t i = 0; i < n && n_fields == 1; i++) {  /* (one field: its value mapped) */
+            int32_t v, w;
+            memcpy(&v, records + i * bytes + offsets[0], 4);
+            memcpy(&w, out + i * bytes + offsets[0], 4);
+            if (w != lookup[v < 0 ? rows - 1 : v]) fail("ht_renumber_records: a value not its lookup row");
+        }
+    }
+    free(before);
+    free(out);
+    free(records);
 }
 
 /* ht_shade_lit on a made-up model: any numbers in every term (NaN,
@@ -804,6 +880,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     share_planes(xy, offsets, n, nv, planes, options.width, options.height);
     scan_made_up(&r);
     composite_made_up(&r);
+    renumber_made_up(&r);
     reader again = {data, size, 0};  /* the input read afresh: the calls above used most of it */
     shade_made_up(&again);
     free(planes);

@@ -234,6 +234,15 @@ typedef struct ht_composite_input {
  * changed) for a fragment off the image or a polygon not in the table. */
 int ht_composite(const ht_composite_input *in, double *image);
 
+/* Display-file records (records.c): n_records records of record_bytes each
+ * copied into `out`, each int32 field at field_offsets[0 .. n_fields) (at
+ * most 4) replaced by its row of lookup[lookup_rows], -1 taking the last.
+ * HT_ERR_ARGUMENT (and nothing written) for a value outside -1 ..
+ * lookup_rows - 2, fields that overlap, or arguments that do not fit. */
+int ht_renumber_records(const void *records, void *out, int64_t n_records, int64_t record_bytes,
+                        const int64_t *field_offsets, int32_t n_fields,
+                        const int32_t *lookup, int64_t lookup_rows);
+
 /* The shading functions' terms per polygon and light, as
  * halftone/lighting.py's LightingModel builds them (shade.c): arrays per
  * polygon k (n_polygons of them), per directional light j and per point

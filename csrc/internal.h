@@ -159,6 +159,7 @@ typedef struct ht__coverage {
     uint8_t *cand_surrounds;     /* [n] ... and whether each surrounds it          */
     int32_t *stack;              /* [(levels + 1) * n] candidates of sub-squares   */
     uint8_t *stack_surrounds;    /* [(levels + 1) * n]                             */
+    int8_t *turns;               /* [n] each polygon's convex_turn, once found (exact) */
     int32_t *acc_polygon;        /* [n + 1] the pixel's polygons ...               */
     double *acc_area;            /* [n + 1] ... and the area each is seen in       */
     int n_acc;

@@ -100,3 +100,34 @@ def test_back_face_culling_refuses_non_finite_coordinates_anywhere(bad, faces):
         hostile.flat[at] = bad
         with pytest.raises(KernelError, match="non-finite"):
             kernel.hidden_back_faces(hostile, offsets, eye, forward, True, 0.1)
+
+
+def test_records_renumbered_map_their_fields_and_nothing_else():
+    from halftone.kernel import FRAGMENT_DTYPE, SEGMENT_DTYPE
+
+    rng = np.random.default_rng(3)
+    lookup = np.array([7, 3, 11, -1], dtype=np.int32)  # (-1: the background's row, taken by -1)
+    fragments = np.zeros(50, dtype=FRAGMENT_DTYPE)
+    fragments["polygon"] = rng.integers(-1, 3, 50)
+    fragments["x"], fragments["y"], fragments["weight"] = rng.integers(0, 9, 50), rng.integers(0, 9, 50), rng.random(50)
+    segments = np.zeros(20, dtype=SEGMENT_DTYPE)
+    segments["left"], segments["right"] = rng.integers(-1, 3, 20), rng.integers(-1, 3, 20)
+    segments["x_first"], segments["dx_dy"] = rng.random(20), rng.random(20)
+    for records, fields in ((fragments, ("polygon",)), (segments, ("left", "right"))):
+        given = records.copy()
+        out = kernel.renumbered(records, fields, lookup)
+        assert records.tobytes() == given.tobytes()  # (a copy: the kernel's records untouched)
+        for name in records.dtype.names:
+            want = np.take(lookup, records[name]) if name in fields else records[name]
+            assert out[name].tobytes() == np.asarray(want, dtype=records.dtype[name]).tobytes(), name
+    assert len(kernel.renumbered(fragments[:0], ("polygon",), lookup)) == 0
+
+
+@pytest.mark.parametrize("bad", [3, -2, 2**31 - 1, -2**31])
+def test_records_renumbered_refuse_a_number_out_of_the_lookup(bad):
+    from halftone.kernel import FRAGMENT_DTYPE
+
+    fragments = np.zeros(3, dtype=FRAGMENT_DTYPE)
+    fragments["polygon"] = [0, bad, 1]
+    with pytest.raises(ValueError, match="out of the lookup"):
+        kernel.renumbered(fragments, ("polygon",), np.array([5, 6, 7, -1], dtype=np.int32))

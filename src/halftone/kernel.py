@@ -176,12 +176,24 @@ def copy_records(records: np.ndarray) -> np.ndarray:
 
 
 def renumbered(records: np.ndarray, fields, lookup: np.ndarray) -> np.ndarray:
-    """A copy of a record array whose int32 ``fields`` are each replaced by
-    its row of ``lookup`` (-1 taking the last)."""
-    out = copy_records(records)
-    for name in fields:
-        column = out[name]
-        column[...] = np.take(lookup, column)  # (-1 takes the last; one out of range raises)
+    """A copy of a 1-d record array whose int32 ``fields`` are each replaced
+    by its row of ``lookup`` (-1 taking the last; a value out of range is a
+    ValueError).  In C (csrc/records.c), in one pass: numpy's gather into a
+    field of records took four times as long."""
+    records = np.ascontiguousarray(records)
+    lookup = _as_c(lookup, np.int32, (), "lookup")
+    if records.ndim != 1 or not len(lookup) or any(records.dtype.fields[name][0] != np.int32 for name in fields):
+        raise ValueError("renumbered: expected 1-d records, int32 fields and a lookup of one row or more")
+    out = np.empty(records.shape, records.dtype)
+    if not len(records):
+        return out
+    offsets = np.array([records.dtype.fields[name][1] for name in fields], dtype=np.int64)
+    status = lib.ht_renumber_records(ffi.from_buffer(records), ffi.from_buffer(out), len(records),
+                                     records.dtype.itemsize, ffi.from_buffer("int64_t[]", offsets),
+                                     len(offsets), ffi.from_buffer("int32_t[]", lookup), len(lookup))
+    if status == lib.HT_ERR_ARGUMENT:
+        raise ValueError("renumbered: a polygon number out of the lookup's range")
+    _check("ht_renumber_records", status)
     return out
 
 

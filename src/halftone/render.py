@@ -239,13 +239,13 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
 
     t = time.perf_counter()
     shading_stats = {}
+    table = polygon_values(scene, screen, options.mode)  # flat: each polygon's one value
     image = shade(scene, screen, kernel_ids, mode=options.mode, falloff=options.falloff,
                   highlight=options.highlight, stats=shading_stats,
                   entries=entries if layers is not None else None, layers=layers,
-                  threads=shade_threads(width * height, options))
+                  threads=shade_threads(width * height, options), table=table)
     if len(fragments):
-        table = polygon_values(scene, screen, options.mode)  # flat: no value a fragment to make
-        if table is not None:
+        if table is not None:  # (no value a fragment to make)
             composite(image, fragments, table=table)
         else:
             values = point_values(scene, screen, fragment_pixels(fragments, width), fragments["polygon"],

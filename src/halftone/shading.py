@@ -48,7 +48,8 @@ def picture_channels(scene: Scene, mode: str) -> int:
 def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
           mode: Optional[str] = None, falloff: Optional[str] = None, highlight: Optional[str] = None,
           stats: Optional[dict] = None, entries: Optional[np.ndarray] = None,
-          layers: Optional[LayerTable] = None, threads: int = 1) -> np.ndarray:
+          layers: Optional[LayerTable] = None, threads: int = 1,
+          table: Optional[np.ndarray] = None) -> np.ndarray:
     """The picture in [0, 1]: (height, width) when gray, else (height, width, 3).
 
     ``kernel_ids`` is the scanned map of screen polygon numbers (-1: background).
@@ -56,7 +57,8 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
     evaluated goes into ``stats`` (a dict) if given.  Translucent polygons
     need the display file's square records ``entries`` (kernel numbers) and
     their ``layers`` (composite.py).  The lit modes evaluate their pixels on
-    ``threads`` threads (the same picture on any number).
+    ``threads`` threads (the same picture on any number).  ``table``: flat
+    mode's polygon_values, when the caller has them already.
     """
     mode = resolve_mode(scene, mode)
     channels = picture_channels(scene, mode)
@@ -65,7 +67,7 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
     if mode == "lines":
         image = _lines(scene, screen, kernel_ids, channels, info)
     elif mode == "flat":
-        image = _flat(scene, screen, kernel_ids, channels, info)
+        image = _flat(scene, screen, kernel_ids, channels, info, table)
     else:
         image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers,
                      threads)
@@ -176,11 +178,13 @@ def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarr
     return rgb[:, :channels] if channels == 1 else rgb
 
 
-def _flat(scene, screen, kernel_ids, channels, info) -> np.ndarray:
+def _flat(scene, screen, kernel_ids, channels, info, table=None) -> np.ndarray:
     """`flat` mode: every polygon exactly its colour, no lighting (the error benchmark's)."""
     info.update({"lighting": False})
+    if table is None:
+        table = _flat_table(scene, screen, channels)
     # (native indices: take() is twice as fast with them)
-    return np.take(_flat_table(scene, screen, channels), kernel_ids.ravel().astype(np.intp), axis=0)
+    return np.take(table, kernel_ids.ravel().astype(np.intp), axis=0)
 
 
 def polygon_values(scene: Scene, screen: ScreenPolygons, mode: Optional[str] = None) -> Optional[np.ndarray]:
