@@ -765,12 +765,26 @@ static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, i
 {
     const int32_t *cand = sp->cand;
     const uint8_t *surrounds = sp->surrounds;
-    for (int u = 0; u < m; u++) sp->overlaps[use[u]] = sp->fronts[use[u]] = 0;
+    /* The pairs whose parts' boxes overlap across x, by a sweep over the
+     * parts in the order of their left sides: a pixel's faces overlap few
+     * of the others.  Each pair is taken the same way round as in the
+     * subset's order (the earlier one's part clipped to the other), so the
+     * bits do not depend on the sweep. */
+    int by_left[SIMPLE_MAX_CANDIDATES], position[SIMPLE_MAX_CANDIDATES], n_parts = 0;
     for (int u = 0; u < m; u++) {
         const int i = use[u];
-        for (int w = u + 1; w < m; w++) {
-            const int j = use[w];
-            if (!(sp->part_area[i] > 0 && sp->part_area[j] > 0)) continue;
+        sp->overlaps[i] = sp->fronts[i] = 0;
+        position[i] = u;
+        if (!(sp->part_area[i] > 0)) continue;
+        int at = n_parts++;
+        for (; at > 0 && sp->boxes[4 * by_left[at - 1]] > sp->boxes[4 * i]; at--) by_left[at] = by_left[at - 1];
+        by_left[at] = i;
+    }
+    for (int a = 0; a < n_parts; a++) {
+        const int p = by_left[a];
+        for (int b = a + 1; b < n_parts && sp->boxes[4 * by_left[b]] < sp->boxes[4 * p + 2]; b++) {
+            const int q = by_left[b];
+            const int i = position[p] < position[q] ? p : q, j = i == p ? q : p;
             double overlap[2 * CLIP_ROOM];
             const double *region;  /* the common part, whose corners order them */
             int region_m;
