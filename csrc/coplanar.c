@@ -18,58 +18,11 @@
 #include <string.h>
 
 #include "halftone.h"
+#include "internal.h"
 
 static const double COPLANAR_TOLERANCE = 1e-10;
 static const double COPLANAR_WINDOW = 1e-8;
 enum { COPLANAR_NEIGHBOURS = 8 };
-
-/* A key whose unsigned order is the doubles' order: -0.0 with 0.0, every
- * NaN after everything. */
-static uint64_t sort_key(double v)
-{
-    if (isnan(v)) return UINT64_MAX;
-    if (v == 0) v = 0;
-    uint64_t u;
-    memcpy(&u, &v, sizeof u);
-    return u >> 63 ? ~u : u | (1ull << 63);
-}
-
-/* order[] := 0 .. n-1 sorted by key, ties in index order: least significant
- * byte first, each pass stable, between two pairs of buffers; all eight
- * bytes' counts are taken in one pass, and a pass whose byte is the same
- * for all keys is skipped.  key[] is overwritten. */
-static void radix_order(uint64_t *key, int32_t *order, uint64_t *key_tmp, int32_t *order_tmp, int64_t n)
-{
-    static const int BYTES = 8;
-    int64_t count[8][257];
-    memset(count, 0, sizeof count);
-    for (int64_t i = 0; i < n; i++) {
-        order[i] = (int32_t)i;
-        for (int b = 0; b < BYTES; b++) count[b][((key[i] >> (8 * b)) & 0xFF) + 1]++;
-    }
-    uint64_t *from_key = key, *to_key = key_tmp;
-    int32_t *from = order, *to = order_tmp;
-    for (int b = 0; b < BYTES; b++) {
-        int64_t *c = count[b];
-        int same = 0;
-        for (int v = 1; v <= 256; v++) same |= c[v] == n;
-        if (same) continue;
-        for (int v = 0; v < 256; v++) c[v + 1] += c[v];
-        const int shift = 8 * b;
-        for (int64_t i = 0; i < n; i++) {
-            const int64_t at = c[(from_key[i] >> shift) & 0xFF]++;
-            to_key[at] = from_key[i];
-            to[at] = from[i];
-        }
-        uint64_t *tk = from_key;
-        from_key = to_key;
-        to_key = tk;
-        int32_t *t = from;
-        from = to;
-        to = t;
-    }
-    if (from != order) memcpy(order, from, (size_t)n * sizeof *order);
-}
 
 static int32_t find(int32_t *parent, int32_t k)
 {
@@ -136,10 +89,10 @@ int ht_share_coplanar_planes(double *planes, const double *xy, const int64_t *of
         const double *p = planes + 3 * k;
         scale[k] = fabs(p[0]) * width + fabs(p[1]) * height + fabs(p[2]);
         constant[k] = p[2] * (1.0 / scale[k]);
-        key[k] = sort_key(constant[k]);
+        key[k] = ht__sort_key(constant[k]);
         parent[k] = (int32_t)k;
     }
-    radix_order(key, order, key_tmp, order_tmp, n);
+    ht__radix_order(key, order, key_tmp, order_tmp, n);
     for (int64_t at = 0; at < n; at++) sorted[at] = constant[order[at]];
 
     int64_t joined = 0;

@@ -201,6 +201,22 @@ int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n, int clas
 /* Append one fragment to `out`: HT_OK, or HT_ERR_CAPACITY when it is full. */
 int ht__push_fragment(ht_display_file *out, int32_t x, int32_t y, int32_t polygon, double weight);
 
+/* A key whose unsigned order is the doubles' order: -0.0 with 0.0, every
+ * NaN after everything (for ht__radix_order). */
+static inline uint64_t ht__sort_key(double v)
+{
+    if (isnan(v)) return UINT64_MAX;
+    if (v == 0) v = 0;
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u >> 63 ? ~u : u | (1ull << 63);
+}
+
+/* order[] := 0 .. n-1 sorted by key[], ties in index order (stable): a
+ * radix sort (sort.c).  key[] is overwritten; key_tmp[] and order_tmp[]
+ * (n each) are scratch. */
+void ht__radix_order(uint64_t *key, int32_t *order, uint64_t *key_tmp, int32_t *order_tmp, int64_t n);
+
 /* Add the counts of `from` to `into` (the records of threads, put together). */
 void ht__add_stats(ht_stats *into, const ht_stats *from);
 

@@ -109,6 +109,24 @@ struct band {
     int status;
 };
 
+/* Samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares, or
+ * (exact) everywhere: how far in from a pixel's sides they lie. */
+static double inset_for(int aa)
+{
+    return aa == 0 ? 0.5 : (aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -aa));
+}
+
+/* The first row whose samples' y-range an edge of top y_top reaches down
+ * to (y_top <= row + 1 - inset, as advance_edges asks), 0 .. height. */
+static int64_t entry_row(double y_top, double inset, int32_t height)
+{
+    double guess = ceil(y_top - 1.0 + inset);
+    int64_t r = guess < 0 ? 0 : (guess > height ? height : (int64_t)guess);
+    while (r > 0 && y_top <= (double)(int32_t)(r - 1) + 1.0 - inset) r--;
+    while (r < height && !(y_top <= (double)(int32_t)r + 1.0 - inset)) r++;
+    return r;
+}
+
 static int levels_for(int32_t width, int32_t *root)
 {
     int32_t side = 1, levels = 1;
@@ -178,11 +196,36 @@ size_t ht__scanline_scratch_size(int64_t n_polygons, int64_t n_vertices, const h
     return edges + jobs + (size_t)threads * band_scratch(n_polygons, n_vertices, levels, options->aa);
 }
 
-static int by_top(const void *a, const void *b)
+/* The edges in the order of the rows they enter at, and on each row in the
+ * order of their polygons (ties in the order given): so a row's new edges
+ * come in the order of the current ones, and merge into them (see
+ * advance_edges).  A radix sort of the keys, then each edge moved once along
+ * the cycles of the permutation.  In a band's scratch, not yet in use,
+ * which holds 24 bytes an edge and more (band_base: the crossings alone
+ * take 16, with 12 for the lists of current edges and suffix sums). */
+static void sort_by_row_entered(edge *edges, int64_t n_edges, double inset, int32_t height,
+                                char *band_scratch_area)
 {
-    const edge *p = a, *q = b;
-    if (p->y_top != q->y_top) return p->y_top < q->y_top ? -1 : 1;
-    return p->k - q->k;
+    uint64_t *key = (uint64_t *)(void *)band_scratch_area, *key_tmp = key + n_edges;
+    int32_t *order = (int32_t *)(key_tmp + n_edges), *order_tmp = order + n_edges;
+    for (int64_t i = 0; i < n_edges; i++)
+        key[i] = (uint64_t)entry_row(edges[i].y_top, inset, height) << 32 | (uint32_t)edges[i].k;
+    ht__radix_order(key, order, key_tmp, order_tmp, n_edges);
+    for (int64_t i = 0; i < n_edges; i++) {  /* sorted[j] = edges[order[j]], in place */
+        if (order[i] < 0) continue;
+        const edge first = edges[i];
+        int64_t j = i;
+        for (;;) {
+            const int64_t from = order[j];
+            order[j] = -1;
+            if (from == i) {
+                edges[j] = first;
+                break;
+            }
+            edges[j] = edges[from];
+            j = from;
+        }
+    }
 }
 
 static int by_polygon_x(const void *a, const void *b)
@@ -192,6 +235,10 @@ static int by_polygon_x(const void *a, const void *b)
     if (p->x != q->x) return p->x < q->x ? -1 : 1;
     return p->dir - q->dir;
 }
+
+/* A polygon's crossings or footprints on a row, up to this many, sorted by
+ * insertion; more (a polygon of many edges) by qsort. */
+enum { SMALL_GROUP = 16 };
 
 static int by_polygon_lo(const void *a, const void *b)
 {
@@ -505,21 +552,47 @@ static inline int reaches_row(const scanline *s, const edge *g)
     return s->aa != 0 ? g->y_bottom >= s->y_lo : g->y_bottom > s->yc;
 }
 
-/* Enter the edges whose top the row has reached; drop the finished. */
-static void advance_edges(scanline *s, int64_t *next_edge, int64_t *n_active)
+/* Edges i and j of the current list in its order: by polygon, then as
+ * sorted (sort_by_row_entered). */
+static inline int before(const edge *edges, int32_t i, int32_t j)
+{
+    return edges[i].k < edges[j].k || (edges[i].k == edges[j].k && i < j);
+}
+
+static int by_value(const void *a, const void *b)
+{
+    const uint64_t p = *(const uint64_t *)a, q = *(const uint64_t *)b;
+    return (p > q) - (p < q);
+}
+
+/* Enter the edges whose top the row has reached; drop the finished.  The
+ * list stays in the order of `before`: the edges kept are, and a row's new
+ * ones come in it, so the two are merged.  On a band's first row the edges
+ * of all the rows above enter at once, and are sorted. */
+static void advance_edges(scanline *s, int64_t *next_edge, int64_t *n_active, int first_row)
 {
     const edge *edges = s->edges;
-    int64_t kept = 0;
+    int64_t kept = 0, entering = 0;
+    int32_t *fresh = s->suffix;  /* (free until centre_crossings) */
     for (int64_t i = 0; i < *n_active; i++)
         if (reaches_row(s, &edges[s->active[i]])) s->active_next[kept++] = s->active[i];
     while (*next_edge < s->n_edges && edges[*next_edge].y_top <= s->y_hi) {
-        if (reaches_row(s, &edges[*next_edge])) s->active_next[kept++] = (int32_t)*next_edge;
+        if (reaches_row(s, &edges[*next_edge])) fresh[entering++] = (int32_t)*next_edge;
         ++*next_edge;
     }
-    int32_t *swap = s->active;
-    s->active = s->active_next;
-    s->active_next = swap;
-    *n_active = kept;
+    int64_t a = 0, b = 0, out = 0;
+    int32_t *merged = s->active;
+    while (a < kept && b < entering)
+        merged[out++] = before(edges, fresh[b], s->active_next[a]) ? fresh[b++] : s->active_next[a++];
+    while (a < kept) merged[out++] = s->active_next[a++];
+    while (b < entering) merged[out++] = fresh[b++];
+    if (first_row) {  /* by polygon and index, as keys where the crossings go next */
+        uint64_t *key = (uint64_t *)(void *)s->cross;
+        for (int64_t i = 0; i < out; i++) key[i] = (uint64_t)(uint32_t)edges[merged[i]].k << 32 | (uint32_t)merged[i];
+        qsort(key, (size_t)out, sizeof *key, by_value);
+        for (int64_t i = 0; i < out; i++) merged[i] = (int32_t)(key[i] & 0xFFFFFFFFu);
+    }
+    *n_active = out;
 }
 
 /* Crossings of the row's centre line, grouped by polygon, sorted by x, with
@@ -537,7 +610,20 @@ static int64_t centre_crossings(scanline *s, int64_t n_active)
         s->cross[m].dir = g->dir;
         m++;
     }
-    qsort(s->cross, (size_t)m, sizeof(crossing), by_polygon_x);
+    /* (in the current edges' order, so by polygon: each polygon's few sorted) */
+    for (int64_t i = 0, j; i < m; i = j) {
+        for (j = i + 1; j < m && s->cross[j].k == s->cross[i].k; j++) {}
+        if (j - i > SMALL_GROUP) {
+            qsort(s->cross + i, (size_t)(j - i), sizeof(crossing), by_polygon_x);
+            continue;
+        }
+        for (int64_t a = i + 1; a < j; a++) {
+            const crossing c = s->cross[a];
+            int64_t at = a;
+            for (; at > i && by_polygon_x(&s->cross[at - 1], &c) > 0; at--) s->cross[at] = s->cross[at - 1];
+            s->cross[at] = c;
+        }
+    }
     for (int64_t i = m - 1; i >= 0; i--) {
         const int same = i + 1 < m && s->cross[i + 1].k == s->cross[i].k;
         s->suffix[i] = s->cross[i].dir + (same ? s->suffix[i + 1] : 0);
@@ -593,7 +679,20 @@ static void rows_from_footprints(scanline *s, int64_t n_cross, int64_t n_active)
     footprint *fp = s->fp;
     for (int64_t i = 0; i < n_active; i++)
         band_footprint(&s->edges[s->active[i]], s->y_lo, s->y_hi, &fp[i]);
-    qsort(fp, (size_t)n_active, sizeof(footprint), by_polygon_lo);
+    /* (in the current edges' order, so by polygon: each polygon's few sorted) */
+    for (int64_t i = 0, j; i < n_active; i = j) {
+        for (j = i + 1; j < n_active && fp[j].k == fp[i].k; j++) {}
+        if (j - i > SMALL_GROUP) {
+            qsort(fp + i, (size_t)(j - i), sizeof(footprint), by_polygon_lo);
+            continue;
+        }
+        for (int64_t a = i + 1; a < j; a++) {
+            const footprint f = fp[a];
+            int64_t at = a;
+            for (; at > i && by_polygon_lo(&fp[at - 1], &f) > 0; at--) fp[at] = fp[at - 1];
+            fp[at] = f;
+        }
+    }
     int64_t merged = 0, c = 0;
     for (int64_t i = 0; i < n_active;) {
         const int32_t k = fp[i].k;
@@ -633,7 +732,7 @@ static void run_band(const ht_polygons *polygons, const ht_options *options,
     s.aa = options->aa;
     /* samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares, or
      * (exact) everywhere: how far in from a pixel's sides they lie */
-    s.inset = s.aa == 0 ? 0.5 : (s.aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -s.aa));
+    s.inset = inset_for(s.aa);
     s.edges = edges;
     s.n_edges = n_edges;
     lay_out_band(&s, scratch, n, nv, levels);
@@ -646,7 +745,7 @@ static void run_band(const ht_polygons *polygons, const ht_options *options,
         s.yc = row + 0.5;
         s.y_lo = row + s.inset;
         s.y_hi = row + 1.0 - s.inset;
-        advance_edges(&s, &next_edge, &n_active);
+        advance_edges(&s, &next_edge, &n_active, row == row_first);
         const int64_t n_cross = centre_crossings(&s, n_active);
         s.n_rows = 0;
         if (s.aa != 0) rows_from_footprints(&s, n_cross, n_active);
@@ -712,8 +811,8 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     stats->levels = levels;
     const int32_t threads = band_threads(options);
 
-    /* The edges, sorted by top y.  Horizontal ones never cross a row's
-     * centre line; the band of anti-aliasing needs them. */
+    /* The edges, sorted by the row they enter at.  Horizontal ones never
+     * cross a row's centre line; the band of anti-aliasing needs them. */
     edge *edges = (edge *)scratch;
     int64_t n_edges = 0;
     const double *xy = polygons->xy;
@@ -743,9 +842,9 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
             g->dir = horizontal ? 0 : (down ? 1 : -1);
         }
     }
-    qsort(edges, (size_t)n_edges, sizeof(edge), by_top);
     char *rest = (char *)scratch + (((size_t)nv * sizeof(edge) + 15) & ~(size_t)15);
     const size_t per = band_scratch(n, nv, levels, options->aa);
+    sort_by_row_entered(edges, n_edges, inset_for(options->aa), options->height, rest);
 
     if (threads == 1) {
         int status;

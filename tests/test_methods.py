@@ -129,3 +129,25 @@ def test_edge_method_resolves_squares_with_one_line():
     assert edge.stats["one_line_squares"] > 0
     assert sum(edge.stats["squares_per_level"]) * 4 < sum(quad.stats["squares_per_level"])
     assert edge.stats["display_file"]["segments"] > 0
+
+
+@pytest.mark.parametrize("aa", [0, 2, "exact"])
+def test_scan_lines_sort_a_polygon_of_many_edges_on_a_row(aa):
+    # A comb of 24 teeth crosses each of its rows' centre lines 48 times, and
+    # a 240-gon's top and bottom rows hold dozens of its edges: more than a
+    # row sorts by insertion (scanline.c's SMALL_GROUP), so sorted as a run
+    # of its own.  The scan lines must see what the squares see.
+    teeth = []
+    for i in range(24):
+        x = -0.9 + 0.075 * i
+        teeth += [[x, -0.6, 0.0], [x + 0.035, 0.7, 0.0], [x + 0.07, -0.6, 0.0]]
+    comb = {"vertices": teeth + [[0.9, -0.8, 0.0], [-0.9, -0.8, 0.0]], "color": [1.0, 0.6, 0.2]}
+    angles = np.linspace(0, 2 * np.pi, 240, endpoint=False)
+    disc = {"vertices": [[float(0.45 * np.cos(a)), float(0.1 + 0.45 * np.sin(a)), 0.5] for a in angles], "color": [0.2, 0.5, 1.0]}
+    scene = parse_scene({"width": 96, "height": 72, "mode": "flat",
+                         "camera": {"projection": "orthographic", "scale": 1.0},
+                         "polygons": [comb, disc]})
+    quad = render(scene, RenderOptions(method="quad", aa=aa))
+    scan = render(scene, RenderOptions(method="scanline", aa=aa))
+    assert np.array_equal(scan.ids, quad.ids)
+    assert np.abs(scan.image - quad.image).max() < 1e-9

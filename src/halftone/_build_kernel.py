@@ -11,7 +11,7 @@ from cffi import FFI
 CSRC = Path(__file__).resolve().parents[2] / "csrc"
 
 # Every C source by name: nothing is globbed.
-SOURCES = ["classify.c", "subdivide.c", "scanline.c", "coverage.c", "scan.c", "closed.c", "project.c", "coplanar.c", "memory.c", "composite.c", "records.c", "shade.c"]
+SOURCES = ["classify.c", "subdivide.c", "scanline.c", "coverage.c", "scan.c", "closed.c", "project.c", "coplanar.c", "memory.c", "composite.c", "records.c", "shade.c", "sort.c"]
 
 
 def _cdef_text(header: Path) -> str:
