@@ -80,6 +80,7 @@ typedef struct scanline {
     double inset;        /* from a segment's ends (and the band's top and bottom)
                             to its outermost samples: 0.5 without anti-aliasing */
     const edge *edges;
+    const int32_t *order;  /* the edges by the row they enter at (order_by_row_entered) */
     int64_t n_edges;
     int32_t *active, *active_next;
     crossing *cross;
@@ -186,46 +187,35 @@ static int32_t band_threads(const ht_options *o)
     return t < o->height ? t : (o->height > 0 ? o->height : 1);
 }
 
+/* The edges, their order and the rows' counts for it (ht__scanline). */
+static size_t edges_scratch(int64_t n_vertices, int32_t height)
+{
+    const size_t bytes = (size_t)n_vertices * (sizeof(edge) + sizeof(int32_t))
+                       + ((size_t)(height > 0 ? height : 0) + 2) * sizeof(int64_t);
+    return (bytes + 15) & ~(size_t)15;
+}
+
 size_t ht__scanline_scratch_size(int64_t n_polygons, int64_t n_vertices, const ht_options *options)
 {
     int32_t root;
     const int levels = levels_for(options->width, &root);
     const int32_t threads = band_threads(options);
-    const size_t edges = ((size_t)n_vertices * sizeof(edge) + 15) & ~(size_t)15;
     const size_t jobs = threads > 1 ? (size_t)(4 * threads) * sizeof(struct band) : 0;
-    return edges + jobs + (size_t)threads * band_scratch(n_polygons, n_vertices, levels, options->aa);
+    return edges_scratch(n_vertices, options->height) + jobs
+         + (size_t)threads * band_scratch(n_polygons, n_vertices, levels, options->aa);
 }
 
-/* The edges in the order of the rows they enter at, and on each row in the
- * order of their polygons (ties in the order given): so a row's new edges
- * come in the order of the current ones, and merge into them (see
- * advance_edges).  A radix sort of the keys, then each edge moved once along
- * the cycles of the permutation.  In a band's scratch, not yet in use,
- * which holds 24 bytes an edge and more (band_base: the crossings alone
- * take 16, with 12 for the lists of current edges and suffix sums). */
-static void sort_by_row_entered(edge *edges, int64_t n_edges, double inset, int32_t height,
-                                char *band_scratch_area)
+/* The edges (by index) in the order of the rows they enter at, and on each
+ * row in the order given, which is by polygon: so a row's new edges come in
+ * the order of the current ones, and merge into them (see advance_edges).
+ * A counting sort by row (counts: height + 2 of them). */
+static void order_by_row_entered(const edge *edges, int64_t n_edges, double inset, int32_t height,
+                                 int64_t *counts, int32_t *order)
 {
-    uint64_t *key = (uint64_t *)(void *)band_scratch_area, *key_tmp = key + n_edges;
-    int32_t *order = (int32_t *)(key_tmp + n_edges), *order_tmp = order + n_edges;
-    for (int64_t i = 0; i < n_edges; i++)
-        key[i] = (uint64_t)entry_row(edges[i].y_top, inset, height) << 32 | (uint32_t)edges[i].k;
-    ht__radix_order(key, order, key_tmp, order_tmp, n_edges);
-    for (int64_t i = 0; i < n_edges; i++) {  /* sorted[j] = edges[order[j]], in place */
-        if (order[i] < 0) continue;
-        const edge first = edges[i];
-        int64_t j = i;
-        for (;;) {
-            const int64_t from = order[j];
-            order[j] = -1;
-            if (from == i) {
-                edges[j] = first;
-                break;
-            }
-            edges[j] = edges[from];
-            j = from;
-        }
-    }
+    memset(counts, 0, ((size_t)height + 2) * sizeof *counts);
+    for (int64_t i = 0; i < n_edges; i++) counts[entry_row(edges[i].y_top, inset, height) + 1]++;
+    for (int64_t r = 0; r <= height; r++) counts[r + 1] += counts[r];
+    for (int64_t i = 0; i < n_edges; i++) order[counts[entry_row(edges[i].y_top, inset, height)]++] = (int32_t)i;
 }
 
 static int by_polygon_x(const void *a, const void *b)
@@ -576,8 +566,8 @@ static void advance_edges(scanline *s, int64_t *next_edge, int64_t *n_active, in
     int32_t *fresh = s->suffix;  /* (free until centre_crossings) */
     for (int64_t i = 0; i < *n_active; i++)
         if (reaches_row(s, &edges[s->active[i]])) s->active_next[kept++] = s->active[i];
-    while (*next_edge < s->n_edges && edges[*next_edge].y_top <= s->y_hi) {
-        if (reaches_row(s, &edges[*next_edge])) fresh[entering++] = (int32_t)*next_edge;
+    while (*next_edge < s->n_edges && edges[s->order[*next_edge]].y_top <= s->y_hi) {
+        if (reaches_row(s, &edges[s->order[*next_edge]])) fresh[entering++] = s->order[*next_edge];
         ++*next_edge;
     }
     int64_t a = 0, b = 0, out = 0;
@@ -715,7 +705,7 @@ static void rows_from_footprints(scanline *s, int64_t n_cross, int64_t n_active)
 
 /* The rows [row_first, row_end) with their own scratch; records to `out`. */
 static void run_band(const ht_polygons *polygons, const ht_options *options,
-                     const edge *edges, int64_t n_edges, char *scratch,
+                     const edge *edges, const int32_t *order, int64_t n_edges, char *scratch,
                      int32_t row_first, int32_t row_end, ht_display_file *out, ht_stats *stats,
                      int *status)
 {
@@ -734,6 +724,7 @@ static void run_band(const ht_polygons *polygons, const ht_options *options,
      * (exact) everywhere: how far in from a pixel's sides they lie */
     s.inset = inset_for(s.aa);
     s.edges = edges;
+    s.order = order;
     s.n_edges = n_edges;
     lay_out_band(&s, scratch, n, nv, levels);
     s.out = out;
@@ -762,6 +753,7 @@ typedef struct band_work {
     const ht_polygons *polygons;
     const ht_options *options;
     const edge *edges;
+    const int32_t *order;
     int64_t n_edges;
     struct band *bands;
     int n_bands;
@@ -794,7 +786,7 @@ static void *band_thread(void *arg)
         region.fragments = w->out->fragments ? w->out->fragments + b->fragment_offset : NULL;
         region.fragments_capacity = b->fragment_capacity;
         memset(&b->stats, 0, sizeof b->stats);
-        run_band(w->polygons, w->options, w->edges, w->n_edges, me->scratch,
+        run_band(w->polygons, w->options, w->edges, w->order, w->n_edges, me->scratch,
                  b->row_first, b->row_end, &region, &b->stats, &b->status);
         b->n_entries = region.n_entries;
         b->n_fragments = region.n_fragments;
@@ -842,13 +834,15 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
             g->dir = horizontal ? 0 : (down ? 1 : -1);
         }
     }
-    char *rest = (char *)scratch + (((size_t)nv * sizeof(edge) + 15) & ~(size_t)15);
+    int64_t *counts = (int64_t *)(void *)(edges + nv);
+    int32_t *order = (int32_t *)(counts + (size_t)options->height + 2);
+    order_by_row_entered(edges, n_edges, inset_for(options->aa), options->height, counts, order);
+    char *rest = (char *)scratch + edges_scratch(nv, options->height);
     const size_t per = band_scratch(n, nv, levels, options->aa);
-    sort_by_row_entered(edges, n_edges, inset_for(options->aa), options->height, rest);
 
     if (threads == 1) {
         int status;
-        run_band(polygons, options, edges, n_edges, rest, 0, options->height, out, stats, &status);
+        run_band(polygons, options, edges, order, n_edges, rest, 0, options->height, out, stats, &status);
         return status;
     }
 
@@ -858,6 +852,7 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     w.polygons = polygons;
     w.options = options;
     w.edges = edges;
+    w.order = order;
     w.n_edges = n_edges;
     w.bands = (struct band *)rest;
     w.scratch = rest + (size_t)(4 * threads) * sizeof(struct band);
