@@ -405,8 +405,12 @@ static void antialias_pixel(scanline *s, int32_t x, int64_t s_lo, int64_t top,
         c->cand_surrounds[n++] = 0;
     }
     emit_run(s, x, 1, nearest_at_centre(s, s_lo, top, p_lo, p_seen, x + 0.5));
-    /* (classified against the row's x-intervals, not the pixel's square) */
-    const int status = ht__antialias_pixel(c, x, s->run_row, n, 0, s->out, s->stats);
+    /* Classified against the row's x-intervals over the band: for exact
+     * areas the band is the pixel's rows and the segment its columns, so
+     * that was against the pixel's square.  With samples it was against
+     * their span, and the pixel is classified again, as the squares are. */
+    const int classified = s->aa == HT_AA_EXACT;
+    const int status = ht__antialias_pixel(c, x, s->run_row, n, classified, s->out, s->stats);
     if (status != HT_OK) s->status = status;
 }
 
