@@ -237,8 +237,9 @@ int ht_composite(const ht_composite_input *in, double *image);
 /* Display-file records (records.c): n_records records of record_bytes each
  * copied into `out`, each int32 field at field_offsets[0 .. n_fields) (at
  * most 4) replaced by its row of lookup[lookup_rows], -1 taking the last.
- * HT_ERR_ARGUMENT (and nothing written) for a value outside -1 ..
- * lookup_rows - 2, fields that overlap, or arguments that do not fit. */
+ * HT_ERR_ARGUMENT for a value outside -1 .. lookup_rows - 2 (what `out`
+ * then holds is not to be used), fields that overlap, or arguments that do
+ * not fit (nothing written). */
 int ht_renumber_records(const void *records, void *out, int64_t n_records, int64_t record_bytes,
                         const int64_t *field_offsets, int32_t n_fields,
                         const int32_t *lookup, int64_t lookup_rows);

@@ -19,21 +19,17 @@ int ht_renumber_records(const void *records, void *out, int64_t n_records, int64
     }
     const char *from = records;
     char *to = out;
-    /* All checked before anything is written: -1 takes the last row. */
-    for (int64_t i = 0; i < n_records; i++)
-        for (int32_t f = 0; f < n_fields; f++) {
-            int32_t v;
-            memcpy(&v, from + i * record_bytes + field_offsets[f], sizeof v);
-            if (v < -1 || v >= lookup_rows - 1) return HT_ERR_ARGUMENT;
-        }
-    memcpy(to, from, (size_t)(n_records * record_bytes));
-    for (int64_t i = 0; i < n_records; i++)
+    /* One pass, record by record: -1 takes the last row. */
+    for (int64_t i = 0; i < n_records; i++) {
+        memcpy(to + i * record_bytes, from + i * record_bytes, (size_t)record_bytes);
         for (int32_t f = 0; f < n_fields; f++) {
             char *at = to + i * record_bytes + field_offsets[f];
             int32_t v;
             memcpy(&v, at, sizeof v);
+            if (v < -1 || v >= lookup_rows - 1) return HT_ERR_ARGUMENT;
             v = lookup[v < 0 ? lookup_rows - 1 : v];
             memcpy(at, &v, sizeof v);
         }
+    }
     return HT_OK;
 }
