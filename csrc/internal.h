@@ -220,8 +220,9 @@ void ht__radix_order(uint64_t *key, int32_t *order, uint64_t *key_tmp, int32_t *
 /* Add the counts of `from` to `into` (the records of threads, put together). */
 void ht__add_stats(ht_stats *into, const ht_stats *from);
 
-/* HT_OK, or why the polygon arrays cannot be trusted (subdivide.c). */
-int ht__check_polygons(const ht_polygons *polygons);
+/* HT_OK, or why the polygon arrays cannot be trusted (subdivide.c), the
+ * checks shared among `threads` for a big scene. */
+int ht__check_polygons(const ht_polygons *polygons, int32_t threads);
 
 /* The third decision procedure, scan lines subdivided in halves (scanline.c). */
 size_t ht__scanline_scratch_size(int64_t n_polygons, int64_t n_vertices, const ht_options *options);

@@ -1046,21 +1046,64 @@ static void visit(subdivision *s, int level, int32_t x0, int32_t y0, int32_t siz
     }
 }
 
-int ht__check_polygons(const ht_polygons *polygons)
+/* Polygons a thread takes at the least in checking and listing the root's:
+ * fewer are done sooner than a thread starts. */
+enum { SETUP_MIN_SHARE = 16384 };
+
+/* One run of the polygons checked: its offsets, then (if they are good)
+ * its points and planes. */
+typedef struct check_share {
+    const ht_polygons *polygons;
+    int64_t k_begin, k_end;
+    int status;
+} check_share;
+
+static void *check_run(void *arg)
+{
+    check_share *c = arg;
+    const ht_polygons *p = c->polygons;
+    c->status = HT_OK;
+    for (int64_t k = c->k_begin; k < c->k_end; k++) {
+        const int64_t b = p->offsets[k], e = p->offsets[k + 1];
+        /* (e - b could overflow; a run's first b is the run before's last e,
+         * so checked here too, whatever that run found) */
+        if (b < 0 || e > p->n_vertices || e < 3 || b > e - 3) {
+            c->status = HT_ERR_OFFSETS;
+            return NULL;
+        }
+    }
+    if (c->k_end > c->k_begin) {
+        const int64_t vb = p->offsets[c->k_begin], ve = p->offsets[c->k_end];
+        if (!ht__all_finite(p->xy + 2 * vb, 2 * (ve - vb))
+            || !ht__all_finite(p->planes + 3 * c->k_begin, 3 * (c->k_end - c->k_begin)))
+            c->status = HT_ERR_NONFINITE;
+    }
+    return NULL;
+}
+
+int ht__check_polygons(const ht_polygons *polygons, int32_t threads)
 {
     const int64_t n = polygons->n_polygons;
     if (n < 0 || n > INT32_MAX || polygons->n_vertices < 0) return HT_ERR_ARGUMENT;
     if (n > 0 && (!polygons->xy || !polygons->offsets || !polygons->planes))
         return HT_ERR_ARGUMENT;
     if (n > 0 && polygons->offsets[0] != 0) return HT_ERR_OFFSETS;
-    for (int64_t k = 0; k < n; k++) {
-        const int64_t b = polygons->offsets[k], e = polygons->offsets[k + 1];
-        if (e > polygons->n_vertices || e < 3 || b > e - 3) return HT_ERR_OFFSETS;  /* e - b could overflow */
+    /* In runs on the threads for a big scene; a bad offset anywhere is
+     * reported before a number that is not finite, as one pass would. */
+    if (threads < 1 || n < (int64_t)threads * SETUP_MIN_SHARE) threads = 1;
+    if (threads > HT_MAX_THREADS) threads = HT_MAX_THREADS;
+    check_share shares[HT_MAX_THREADS];
+    for (int32_t t = 0; t < threads; t++) {
+        shares[t].polygons = polygons;
+        shares[t].k_begin = n * t / threads;  /* (n <= INT32_MAX: no overflow) */
+        shares[t].k_end = n * (t + 1) / threads;
     }
-    const int64_t nv = n > 0 ? polygons->offsets[n] : 0;
-    if (!ht__all_finite(polygons->xy, 2 * nv) || !ht__all_finite(polygons->planes, 3 * n))
-        return HT_ERR_NONFINITE;
-    return HT_OK;
+    ht__run_threads(threads, check_run, shares, sizeof shares[0]);
+    int status = HT_OK;
+    for (int32_t t = 0; t < threads; t++)
+        if (shares[t].status == HT_ERR_OFFSETS || (status == HT_OK && shares[t].status != HT_OK))
+            status = shares[t].status;
+    return status;
 }
 
 /* --- Parallel tiles -----------------------------------------------------
@@ -1429,9 +1472,6 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     return HT_OK;
 }
 
-/* Polygons a thread takes at the least in listing the root's: fewer are
- * listed sooner than a thread starts. */
-enum { SETUP_MIN_SHARE = 16384 };
 
 /* A run of polygons k_begin .. k_end - 1 of the root's list. */
 typedef struct setup_share {
@@ -1480,7 +1520,8 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     out->n_layers = 0;
     const int64_t n = polygons->n_polygons;
     /* Check the arrays before trusting any index in them */
-    const int checked = ht__check_polygons(polygons);
+    const int checked = ht__check_polygons(polygons, options->method == HT_METHOD_SCANLINE
+                                                         ? options->threads : effective_threads(options));
     if (checked != HT_OK) return checked;
     const size_t needed = ht_subdivide_scratch_size(polygons, options);
     if (!scratch || scratch_size < needed) return HT_ERR_SCRATCH;

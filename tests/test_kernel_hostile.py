@@ -131,3 +131,59 @@ def test_records_renumbered_refuse_a_number_out_of_the_lookup(bad):
     fragments["polygon"] = [0, bad, 1]
     with pytest.raises(ValueError, match="out of the lookup"):
         kernel.renumbered(fragments, ("polygon",), np.array([5, 6, 7, -1], dtype=np.int32))
+
+
+def _subdivide_status(xy, offsets, planes, threads, method="quad"):
+    """ht_subdivide's status on arrays as given (past Python's own checks)."""
+    from halftone.kernel import ffi, lib
+
+    p = ffi.new("ht_polygons *")
+    p.n_polygons, p.n_vertices = len(offsets) - 1, len(xy)
+    p.xy = ffi.from_buffer("double[]", xy)
+    p.offsets = ffi.from_buffer("int64_t[]", offsets)
+    p.planes = ffi.from_buffer("double[]", planes)
+    options = ffi.new("ht_options *")
+    lib.ht_default_options(options)
+    options.width = options.height = 16
+    options.method = kernel.METHODS[method]
+    options.threads = threads
+    good = np.zeros(len(offsets), dtype=np.int64)  # (sizes from sound offsets: the call is to refuse)
+    good[1:] = np.arange(1, len(offsets)) * 3
+    p.offsets = ffi.from_buffer("int64_t[]", good)
+    size = lib.ht_subdivide_scratch_size(p, options)
+    p.offsets = ffi.from_buffer("int64_t[]", offsets)
+    scratch = np.zeros(size, dtype=np.uint8)
+    capacity = lib.ht_display_file_capacity(options)
+    entries = np.zeros((capacity, 5), dtype=np.int32)
+    out = ffi.new("ht_display_file *")
+    out.entries, out.entries_capacity = ffi.from_buffer("ht_entry[]", entries), capacity
+    return lib.ht_subdivide(p, options, ffi.from_buffer(scratch), size, out, ffi.NULL)
+
+
+@pytest.mark.parametrize("method", sorted(kernel.METHODS))
+@pytest.mark.parametrize("threads", [1, 2, 3])
+@pytest.mark.parametrize("case", ["bad offset late", "negative offset at a run's start",
+                                  "not finite early, bad offset late", "not finite late"])
+def test_a_big_scene_is_checked_on_threads_as_in_one_pass(case, threads, method):
+    # 60,000 triangles: the checks run in one to three runs (16,384 a run
+    # at the least).  A bad offset anywhere is reported before a number that
+    # is not finite anywhere, and no run reads points through an offset the
+    # run before found bad.
+    from halftone.kernel import lib
+
+    n = 60000
+    rng = np.random.default_rng(5)
+    xy = np.ascontiguousarray(rng.random((3 * n, 2)) * 16)
+    offsets = np.arange(n + 1, dtype=np.int64) * 3
+    planes = np.tile([0.0, 0.0, 1.0], (n, 1))
+    if case == "bad offset late":
+        offsets[55000] = offsets[55001]
+    elif case == "negative offset at a run's start":
+        offsets[n // 2] = offsets[n // 3] = -(1 << 40)
+    elif case == "not finite early, bad offset late":
+        xy[10, 1] = np.nan
+        offsets[59000] = 3 * n + 7
+    else:
+        planes[58000, 2] = np.inf
+    want = lib.HT_ERR_NONFINITE if case == "not finite late" else lib.HT_ERR_OFFSETS
+    assert _subdivide_status(xy, offsets, np.ascontiguousarray(planes), threads, method) == want
