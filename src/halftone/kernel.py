@@ -134,18 +134,24 @@ def _as_c(array, dtype, shape_tail, name):
     return a
 
 
-class _CPolygons:
-    """An ``ht_polygons`` struct over numpy arrays, holding them alive."""
+NOT_FINITE = "polygon coordinates and planes must be finite"
 
-    def __init__(self, polygons: KernelPolygons):
+
+class _CPolygons:
+    """An ``ht_polygons`` struct over numpy arrays, holding them alive.
+    ``check_finite``: refuse coordinates and planes that are not finite
+    here; False where the kernel's call checks them itself (ht_subdivide,
+    on its threads: numpy's check of mesh_100k's took 0.5 ms a render)."""
+
+    def __init__(self, polygons: KernelPolygons, check_finite: bool = True):
         self.xy = _as_c(polygons.xy, np.float64, (2,), "xy")
         self.offsets = _as_c(polygons.offsets, np.int64, (), "offsets")
         self.planes = _as_c(polygons.planes, np.float64, (3,), "planes")
         n = len(self.offsets) - 1
         if n < 0 or self.planes.shape[0] != n:
             raise ValueError("offsets and planes disagree on the number of polygons")
-        if not (np.isfinite(self.xy).all() and np.isfinite(self.planes).all()):
-            raise ValueError("polygon coordinates and planes must be finite")
+        if check_finite and not (np.isfinite(self.xy).all() and np.isfinite(self.planes).all()):
+            raise ValueError(NOT_FINITE)
         self.struct = ffi.new("ht_polygons *")
         self.struct.n_polygons = n
         self.struct.n_vertices = self.xy.shape[0]
@@ -265,7 +271,7 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
     polygon is translucent then gets its layers (composite.LayerTable); one
     thread, no anti-aliasing, methods quad and edge.
     """
-    c = _CPolygons(polygons)
+    c = _CPolygons(polygons, check_finite=False)
     if translucent is not None:
         flags = np.ascontiguousarray(translucent, dtype=np.uint8)
         if flags.shape != (polygons.n_polygons,):
@@ -327,6 +333,8 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
             layers = sparse_empty(2 * len(layers), np.int32)
             continue
         break
+    if status == lib.HT_ERR_NONFINITE:
+        raise ValueError(NOT_FINITE)
     _check("ht_subdivide", status)
     levels = stats.levels
     result = SubdivisionStats(
