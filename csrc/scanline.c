@@ -12,7 +12,8 @@
  * successive scan lines ... The scan line is recursively divided in half if
  * its contents are too complicated to process."
  *
- * Edges are sorted by their top y.  An edge enters the current edge list at
+ * Edges are ordered by the row their top reaches (and by polygon within a
+ * row).  An edge enters the current edge list, kept in polygon order, at
  * the first row whose centre line it crosses and leaves after the last
  * (half-open in y, as the winding rule counts crossings), carrying its
  * polygon, its x at its top and dx/dy; its x on a row is evaluated from these
