@@ -723,8 +723,10 @@ static int depth_order(const ht__coverage *c, int32_t i, int32_t j, const double
  * clipping): its common parts with them simply subtract where they do not
  * overlap each other, and else it is cut into convex pieces outside them
  * all.  The background has what is left.  A mesh's neighbours meeting edge
- * to edge overlap nowhere; where a mesh passes in front of itself, the
- * faces behind are cut by the few in front.
+ * to edge overlap nowhere, and where they cover the square once between
+ * them (covers_once) each is seen in all of its part, with no pair looked
+ * at; where a mesh passes in front of itself, the faces behind are cut by
+ * the few in front.
  *
  * The depth order is tested at the corners of the common part itself, not
  * of the square: the planes' difference is linear, so its sign there is its
@@ -860,8 +862,10 @@ static int seen_areas(const ht__coverage *c, square_parts *sp, const int *use, i
 
 /* Whether the segment pq may meet the open square (x0, x1) x (y0, y1): its
  * box overlaps the square's and, unless an end is inside, its line has
- * corners on both sides.  (A line within rounding of a corner, cutting a
- * sliver of some 1e-30 of the square, may be taken as passing it by.) */
+ * corners on both sides, or their sides are not known (NaN, from ends some
+ * 1e200 off).  (A line within rounding of a corner may be taken as passing
+ * it by: near the pixel a sliver of some 1e-30 of it, with ends 1e12 off
+ * some 1e-4, far inside the 1e-6 the exact areas are held to.) */
 static int may_enter(const double *p, const double *q, double x0, double y0, double x1, double y1)
 {
     if (ht__fmax(p[0], q[0]) <= x0 || ht__fmin(p[0], q[0]) >= x1
@@ -872,9 +876,9 @@ static int may_enter(const double *p, const double *q, double x0, double y0, dou
         return 1;
     const double o[4] = {orient(p[0], p[1], q[0], q[1], x0, y0), orient(p[0], p[1], q[0], q[1], x1, y0),
                          orient(p[0], p[1], q[0], q[1], x1, y1), orient(p[0], p[1], q[0], q[1], x0, y1)};
-    const int above = (o[0] > 0) + (o[1] > 0) + (o[2] > 0) + (o[3] > 0);
-    const int below = (o[0] < 0) + (o[1] < 0) + (o[2] < 0) + (o[3] < 0);
-    return above > 0 && below > 0;
+    const int none_below = o[0] >= 0 && o[1] >= 0 && o[2] >= 0 && o[3] >= 0;
+    const int none_above = o[0] <= 0 && o[1] <= 0 && o[2] <= 0 && o[3] <= 0;
+    return !none_below && !none_above;  /* (a NaN is neither: it may enter) */
 }
 
 enum { TILE_MAX_EDGES = 128, TILE_SLOTS = 256 };  /* (slots: a power of two, over twice the edges) */

@@ -547,8 +547,8 @@ static inline int reaches_row(const scanline *s, const edge *g)
     return s->aa != 0 ? g->y_bottom >= s->y_lo : g->y_bottom > s->yc;
 }
 
-/* Edges i and j of the current list in its order: by polygon, then as
- * sorted (sort_by_row_entered). */
+/* Edges i and j of the current list in its order: by polygon, then by
+ * index (a polygon's edges in the order they were made). */
 static inline int before(const edge *edges, int32_t i, int32_t j)
 {
     return edges[i].k < edges[j].k || (edges[i].k == edges[j].k && i < j);
@@ -808,8 +808,9 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     stats->levels = levels;
     const int32_t threads = band_threads(options);
 
-    /* The edges, sorted by the row they enter at.  Horizontal ones never
-     * cross a row's centre line; the band of anti-aliasing needs them. */
+    /* The edges, in the polygons' order, then ordered by the row they enter
+     * at (their indices: order_by_row_entered).  Horizontal ones never cross
+     * a row's centre line; the band of anti-aliasing needs them. */
     edge *edges = (edge *)scratch;
     int64_t n_edges = 0;
     const double *xy = polygons->xy;

@@ -551,3 +551,32 @@ def test_aa_n_is_the_average_of_the_reference_at_the_same_sub_pixel_centres(seed
             got = render(scene, RenderOptions(aa=aa, method=method)).image
             off = np.abs(got - want).max(axis=2) > 1e-12
             assert not off.any(), (aa, method, np.argwhere(off)[:5])
+
+
+def _grid_of_squares(cells, splits=3):
+    """The pixel x, y in [0, 1] (image[3, 4]) tiled by cells x cells squares,
+    each side of each cut in `splits` (a convex outline of 4 * splits points,
+    the same points as its neighbours' along a shared side), each its own gray."""
+    faces = []
+    for i in range(cells):
+        for j in range(cells):
+            x0, y0, side = i / cells, j / cells, 1 / cells
+            corners = [(x0, y0), (x0 + side, y0), (x0 + side, y0 + side), (x0, y0 + side)]
+            outline = []
+            for c in range(4):
+                (ax, ay), (bx, by) = corners[c], corners[(c + 1) % 4]
+                outline += [(ax + (bx - ax) * t / splits, ay + (by - ay) * t / splits) for t in range(splits)]
+            faces.append({"vertices": [[x, y, 0.0] for x, y in outline], "color": (i * cells + j + 1) / (cells * cells + 1)})
+    value = sum(f["color"] for f in faces) / (cells * cells)
+    return faces, value
+
+
+@pytest.mark.parametrize("cells,taken_whole", [(4, 1), (6, 0)])
+def test_faces_meeting_edge_to_edge_by_more_edges_than_the_table_holds_go_the_long_way(cells, taken_whole):
+    # 4 x 4 squares with their sides in thirds: 72 edges across the pixel,
+    # matched in the table.  6 x 6: 180, more than it holds (128), and the
+    # pixel's areas are found face against face instead; exact both ways.
+    faces, value = _grid_of_squares(cells)
+    result = render(parse_scene(flat(faces)), RenderOptions(aa="exact", method="quad"))
+    assert abs(result.image[3, 4] - value) < 1e-12
+    assert result.stats["aa_edge_to_edge"] == taken_whole

@@ -187,3 +187,22 @@ def test_a_big_scene_is_checked_on_threads_as_in_one_pass(case, threads, method)
         planes[58000, 2] = np.inf
     want = lib.HT_ERR_NONFINITE if case == "not finite late" else lib.HT_ERR_OFFSETS
     assert _subdivide_status(xy, offsets, np.ascontiguousarray(planes), threads, method) == want
+
+
+@pytest.mark.parametrize("method", sorted(kernel.METHODS))
+def test_edges_whose_sides_are_not_known_are_not_taken_to_miss_a_pixel(method):
+    # Three half-planes as triangles with ends some 1e200 pixels off: every
+    # corner's side of every edge is inf - inf, NaN.  Their parts in the
+    # pixel add up to it (1/8 + 1/8 + 3/4), but two of them overlap; an
+    # edge whose side is not known may enter the pixel, so the faces are
+    # not taken as meeting edge to edge there.
+    X = 1e200
+    xy = np.array([[-X, -X / 4], [X, X / 4], [0, -X], [X, X / 2], [-X, -X / 2], [0, X],
+                   [-2 * X, -X / 2], [2 * X, X / 2], [0, -2 * X]])
+    p = KernelPolygons(xy=xy, offsets=np.array([0, 3, 6, 9], dtype=np.int64),
+                       planes=np.array([[0, 0, 1.0], [0, 0, 3.0], [0, 0, 2.0]]))
+    result = kernel.subdivide(p, 2, 2, method=method, aa="exact")
+    assert result.stats.counts["aa_edge_to_edge"] == 0
+    for x, y in {(int(f["x"]), int(f["y"])) for f in result.fragments}:
+        mine = result.fragments[(result.fragments["x"] == x) & (result.fragments["y"] == y)]
+        assert abs(mine["weight"].sum() - 1) < 1e-6
