@@ -895,7 +895,7 @@ static inline uint64_t bits_of(double v)
     return u;
 }
 
-/* Whether the convex candidates cand[0 .. n) (no surrounder; all turning
+/* Whether the convex candidates use[0 .. m) (no surrounder; all turning
  * one way) cover every point of the square the same number of times.
  * Their winding numbers there, summed, change only across an edge: crossing
  * an edge run as often one way as the other changes the sum by as much up
@@ -906,15 +906,16 @@ static inline uint64_t bits_of(double v)
  * many squares.  (Of two turns, a face and its reverse would cancel.)
  * Edges that differ in a bit, or meet in a T, are not matched: the caller
  * then takes the pixel the longer way. */
-static int tiles_square(const ht__coverage *c, const square_parts *sp, int n)
+static int tiles_square(const ht__coverage *c, const square_parts *sp, const int *use, int m)
 {
     tile_edge edges[TILE_MAX_EDGES];
     int16_t slot_edge[TILE_SLOTS];
     memset(slot_edge, 0xff, sizeof slot_edge);  /* -1: empty */
     int n_edges = 0;
     const double x0 = sp->x0, y0 = sp->y0, x1 = x0 + sp->size, y1 = y0 + sp->size;
-    for (int i = 0; i < n; i++) {
-        const int64_t b = c->offsets[sp->cand[i]], e = c->offsets[sp->cand[i] + 1];
+    for (int u = 0; u < m; u++) {
+        const int32_t k = sp->cand[use[u]];
+        const int64_t b = c->offsets[k], e = c->offsets[k + 1];
         for (int64_t v = b; v < e; v++) {
             const double *p = c->xy + 2 * v, *q = c->xy + 2 * (v + 1 < e ? v + 1 : b);
             if (!may_enter(p, q, x0, y0, x1, y1)) continue;
@@ -950,6 +951,47 @@ static int tiles_square(const ht__coverage *c, const square_parts *sp, int n)
     return 1;
 }
 
+/* Whether the candidates use[0 .. m) cover the square once, each point of
+ * it: none surrounds it, all turn one way, their parts add up to it, and
+ * they meet edge to edge in it (tiles_square).  Then they overlap nowhere. */
+static int covers_once(const ht__coverage *c, const square_parts *sp, const int *use, int m)
+{
+    double sum = 0;
+    for (int u = 0; u < m; u++) {
+        const int i = use[u];
+        if (sp->surrounds[i] || sp->turn[i] != sp->turn[use[0]]) return 0;
+        sum += sp->part_area[i];
+    }
+    const double area = sp->size * sp->size;
+    return m > 0 && fabs(sum - area) <= 1e-6 * area && tiles_square(c, sp, use, m);
+}
+
+/* Whether, of the candidates 0 .. n, those that do not surround the square
+ * cover it once (covers_once) and every one that does (there are some) is
+ * behind all of them all over the square: their planes compared at its
+ * corners, where a linear difference is least, with a margin for the
+ * rounding of the keys. */
+static int faces_before_surrounders(const ht__coverage *c, const square_parts *sp, int n)
+{
+    int faces[SIMPLE_MAX_CANDIDATES], n_faces = 0;
+    for (int i = 0; i < n; i++)
+        if (!sp->surrounds[i]) faces[n_faces++] = i;
+    if (n_faces == n || n_faces == 0 || !covers_once(c, sp, faces, n_faces)) return 0;
+    const double x1 = sp->x0 + sp->size, y1 = sp->y0 + sp->size;
+    const double xs[4] = {sp->x0, x1, x1, sp->x0}, ys[4] = {sp->y0, sp->y0, y1, y1};
+    double faces_far = -INFINITY, behind_near = INFINITY, key_size = 0;
+    for (int i = 0; i < n; i++) {
+        const double *plane = c->planes + 3 * (size_t)sp->cand[i];
+        for (int k = 0; k < 4; k++) {
+            const double key = key_at(c, sp->cand[i], xs[k], ys[k]);
+            if (sp->surrounds[i]) behind_near = ht__fmin(behind_near, key);
+            else faces_far = ht__fmax(faces_far, key);
+            key_size = ht__fmax(key_size, fabs(plane[0] * xs[k]) + fabs(plane[1] * ys[k]) + fabs(plane[2]));
+        }
+    }
+    return behind_near > faces_far + 1e-12 * key_size;  /* (and not NaN) */
+}
+
 /* The areas seen[0 .. n) of cand[] added to c->acc_*, and the background's
  * rest; `covered`, the sum of those over `negligible`.  Less than that is
  * the residue of rounding, where a face's part in front cancels all of it:
@@ -976,16 +1018,15 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
     sp->surrounds = surrounds;
     const double x1 = x0 + size, y1 = y0 + size;
     const double corners[8] = {x0, y0, x1, y0, x1, y1, x0, y1};
-    int same_turn = 1;    /* (and no surrounder) */
-    double part_sum = 0;
+    int all[SIMPLE_MAX_CANDIDATES] = {0};  /* (each candidate, in order) */
     for (int i = 0; i < n; i++) {
+        all[i] = i;
         const int64_t b = c->offsets[cand[i]], e = c->offsets[cand[i] + 1];
         sp->turn[i] = 0;
         if (surrounds[i]) {
             memcpy(sp->part[i], corners, sizeof corners);
             sp->part_m[i] = 4;
             sp->part_area[i] = size * size;
-            same_turn = 0;
         } else {
             if (e - b > SIMPLE_MAX_VERTICES) return 0;
             int8_t *turn = &c->turns[cand[i]];  /* (a face is a candidate of a few pixels) */
@@ -995,9 +1036,7 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
             sp->part_m[i] = clip_to_square(c->xy, b, e, x0, y0, size, sp->part[i]);
             if (sp->part_m[i] < 0) return 0;
             sp->part_area[i] = sp->part_m[i] > 0 ? outline_area(sp->part[i], sp->part_m[i], x0, y0) : 0;
-            same_turn &= sp->turn[i] == sp->turn[0];
         }
-        part_sum += sp->part_area[i];
     }
     const double negligible = 1e-12 * size * size;
     double seen[SIMPLE_MAX_CANDIDATES], covered = 0;
@@ -1005,10 +1044,12 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
     /* A mesh's faces meeting edge to edge and covering the square once
      * between them (most of a dense mesh's pixels; tiles_square) overlap
      * nowhere: each is seen in all of its part, with no depth asked.  (Parts
-     * that cover it once add up to it; twice, to twice.) */
-    if (same_turn && fabs(part_sum - size * size) <= 1e-6 * size * size && tiles_square(c, sp, n)) {
+     * that cover it once add up to it; twice, to twice.)  So also where
+     * polygons round the square (a wall or a floor behind the mesh) are
+     * behind all of those faces all over it. */
+    if (covers_once(c, sp, all, n) || faces_before_surrounders(c, sp, n)) {
         for (int i = 0; i < n; i++) {
-            seen[i] = sp->part_area[i];
+            seen[i] = surrounds[i] ? 0 : sp->part_area[i];
             covered += seen[i] > negligible ? seen[i] : 0;
         }
         c->edge_to_edge++;
@@ -1060,7 +1101,17 @@ static int areas_that_add(ht__coverage *c, double x0, double y0, double size,
         farthest = ht__fmax(farthest, sp->key_hi[order[m++]]);
 
     int filled = 0;
-    if (m < n) {
+    if (m < n && covers_once(c, sp, order, m)) {
+        /* The front layer covers the square once: a mesh's faces before a
+         * wall or a floor, which are then hidden. */
+        for (int u = 0; u < m; u++) {
+            seen[order[u]] = sp->part_area[order[u]];
+            covered += seen[order[u]] > negligible ? seen[order[u]] : 0;
+        }
+        for (int u = m; u < n; u++) seen[order[u]] = 0;
+        filled = 1;
+        c->edge_to_edge++;
+    } else if (m < n) {
         if (!seen_areas(c, sp, order, m, seen)) return 0;
         for (int u = 0; u < m; u++) covered += seen[order[u]] > negligible ? seen[order[u]] : 0;
         filled = covered >= size * size - negligible;

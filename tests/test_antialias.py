@@ -284,11 +284,13 @@ def test_faces_whose_areas_add_up_to_a_pixel_but_overlap_are_cut_by_depth(method
 @pytest.mark.parametrize("method", METHODS)
 def test_two_layers_of_faces_meeting_edge_to_edge_are_not_one(method):
     # Every spoke of two fans is run once each way, but the pixel is covered
-    # twice: the front fan alone is seen.
+    # twice: not taken as one layer.  The front fan covers it once and is
+    # in front of the other all over it: that front layer is taken whole,
+    # and alone seen.
     faces = fan((0.7, 0.2), z=0.0, colors=(1.0, 1.0, 1.0, 1.0)) + fan((0.3, 0.6), z=1.0)
     result = render(parse_scene(flat(faces)), RenderOptions(aa="exact", method=method))
     assert abs(result.image[3, 4] - fan_value((0.3, 0.6))) < 1e-12
-    assert result.stats["aa_edge_to_edge"] == 0
+    assert result.stats["aa_edge_to_edge"] == 1
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -580,3 +582,26 @@ def test_faces_meeting_edge_to_edge_by_more_edges_than_the_table_holds_go_the_lo
     result = render(parse_scene(flat(faces)), RenderOptions(aa="exact", method="quad"))
     assert abs(result.image[3, 4] - value) < 1e-12
     assert result.stats["aa_edge_to_edge"] == taken_whole
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_faces_meeting_edge_to_edge_before_a_wall_hide_it(method):
+    # A wall round the pixel, behind the fan all over it: hidden, and the
+    # fan's faces taken whole.
+    wall = rect(-10, 10, -10, 10, z=-1.0, color=0.0)
+    result = render(parse_scene(flat([wall] + fan((0.3, 0.6)))), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - fan_value((0.3, 0.6))) < 1e-12
+    assert result.stats["aa_edge_to_edge"] == 1
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_wall_through_faces_meeting_edge_to_edge_is_seen_where_it_is_in_front(method):
+    # The pixel halved along y = x by two faces at z = 0 (0.2 below, 0.4
+    # above), and a wall z = x - 0.5 round it, in front of them where
+    # x > 0.5: the faces show 0.125 and 0.375 of the pixel, the wall 0.5.
+    lower = tri((0, 0), (1, 0), (1, 1), color=0.2)
+    upper = tri((0, 0), (1, 1), (0, 1), color=0.4)
+    wall = {"vertices": [[-10, -10, -10.5], [10, -10, 9.5], [10, 10, 9.5], [-10, 10, -10.5]], "color": 1.0}
+    result = render(parse_scene(flat([wall, lower, upper])), RenderOptions(aa="exact", method=method))
+    assert abs(result.image[3, 4] - (0.2 * 0.125 + 0.4 * 0.375 + 1.0 * 0.5)) < 1e-9
+    assert result.stats["aa_edge_to_edge"] == 0
