@@ -201,6 +201,14 @@ int ht__antialias_pixel(ht__coverage *c, int32_t px, int32_t py, int n, int clas
 /* Append one fragment to `out`: HT_OK, or HT_ERR_CAPACITY when it is full. */
 int ht__push_fragment(ht_display_file *out, int32_t x, int32_t y, int32_t polygon, double weight);
 
+/* Samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares, or
+ * (exact) everywhere: how far in from a pixel's or square's sides they lie
+ * (the subdivision's and the scan lines' alike). */
+static inline double ht__sample_inset(int aa)
+{
+    return aa == 0 ? 0.5 : (aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -aa));
+}
+
 /* A key whose unsigned order is the doubles' order: -0.0 with 0.0, every
  * NaN after everything (for ht__radix_order). */
 static inline uint64_t ht__sort_key(double v)

@@ -111,13 +111,6 @@ struct band {
     int status;
 };
 
-/* Samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares, or
- * (exact) everywhere: how far in from a pixel's sides they lie. */
-static double inset_for(int aa)
-{
-    return aa == 0 ? 0.5 : (aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -aa));
-}
-
 /* The first row whose samples' y-range an edge of top y_top reaches down
  * to (y_top <= row + 1 - inset, as advance_edges asks), 0 .. height. */
 static int64_t entry_row(double y_top, double inset, int32_t height)
@@ -727,7 +720,7 @@ static void run_band(const ht_polygons *polygons, const ht_options *options,
     s.aa = options->aa;
     /* samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares, or
      * (exact) everywhere: how far in from a pixel's sides they lie */
-    s.inset = inset_for(s.aa);
+    s.inset = ht__sample_inset(s.aa);
     s.edges = edges;
     s.order = order;
     s.n_edges = n_edges;
@@ -842,7 +835,7 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     }
     int64_t *counts = (int64_t *)(void *)(edges + nv);
     int32_t *order = (int32_t *)(counts + (size_t)options->height + 2);
-    order_by_row_entered(edges, n_edges, inset_for(options->aa), options->height, counts, order);
+    order_by_row_entered(edges, n_edges, ht__sample_inset(options->aa), options->height, counts, order);
     char *rest = (char *)scratch + edges_scratch(nv, options->height);
     const size_t per = band_scratch(n, nv, levels, options->aa);
 

@@ -1554,9 +1554,7 @@ int ht_subdivide(const ht_polygons *polygons, const ht_options *options,
     if (s.translucent && (!out->layer_counts || out->layers_capacity < 1 || options->aa != 0))
         return HT_ERR_ARGUMENT;
     s.aa = options->aa;
-    /* Samples at pixel centres, at the centres of 2^aa x 2^aa sub-squares,
-     * or (exact) everywhere: how far in from a square's sides they lie. */
-    s.inset = options->aa == 0 ? 0.5 : (options->aa == HT_AA_EXACT ? 0.0 : ldexp(0.5, -options->aa));
+    s.inset = ht__sample_inset(options->aa);
     lay_out(&s, (char *)scratch, levels);
     s.width = options->width;
     s.height = options->height;
