@@ -179,3 +179,28 @@ def test_overlapping_loads_share_one_pause_of_the_cycle_collector():
         assert gc.isenabled()
     finally:
         (gc.enable if was_on else gc.disable)()
+
+
+def test_a_scenes_arrays_are_read_only_so_what_is_kept_from_them_stays_true():
+    s = parse_scene({"polygons": [TRI, {**TRI, "color": [1, 0, 0]}], "background": 0.5})
+    for name in ("background", "vertices", "offsets", "colors"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(s, name)[0] = 0
+    for name in ("eye", "target", "up"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(s.camera, name)[0] = 0
+    assert s.is_gray is False and s.translucent is None
+
+
+def test_a_scene_rendered_at_two_sizes_keeps_a_view_for_each():
+    from halftone.camera import make_view
+    from halftone.render import RenderOptions, render
+
+    s = parse_scene({"polygons": [TRI]})
+    for size in ((40, 30), (30, 40), (40, 30)):
+        got = render(s, RenderOptions(width=size[0], height=size[1], mode="flat"))
+        view = s.derived[("view",) + size]
+        expected = make_view(s.camera, *size)
+        assert (view.width, view.height, view.ax, view.ay, view.bx, view.by) == (
+            expected.width, expected.height, expected.ax, expected.ay, expected.bx, expected.by)
+        assert got.ids.shape == size[::-1]

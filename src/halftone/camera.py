@@ -130,7 +130,9 @@ def make_view(camera: Camera, width: int, height: int) -> View:
         s = camera.scale
         ax, bx = 2 * a * s / width, -a * s
         ay, by = -2 * s / height, s
-    return View(eye=camera.eye, basis=np.array([r, u, f]), perspective=camera.projection == "perspective",
+    basis = np.array([r, u, f])
+    basis.flags.writeable = False  # (render.py keeps a scene's views)
+    return View(eye=camera.eye, basis=basis, perspective=camera.projection == "perspective",
                 near=camera.near, width=width, height=height, ax=ax, bx=bx, ay=ay, by=by)
 
 

@@ -125,6 +125,9 @@ class KernelPolygons:
 
 
 def _as_c(array, dtype, shape_tail, name):
+    if (type(array) is np.ndarray and array.dtype == dtype and array.flags.c_contiguous
+            and array.shape[1:] == shape_tail):
+        return array  # (as most arrive: the checks below cost more than the call they guard)
     given = np.asarray(array)
     if given.dtype.kind not in "iub" and np.dtype(dtype).kind in "iu":
         raise ValueError(f"{name}: expected integers, got {given.dtype}")  # rather than truncate them
@@ -706,8 +709,8 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
             raise ValueError(f"opaque: expected shape ({n},), got {flags.shape}")
         keep_alive.append(flags)
         s.opaque = ffi.from_buffer("uint8_t[]", flags)
-    s.eye = [float(v) for v in eye]
-    s.forward = [float(v) for v in forward]
+    s.eye = np.asarray(eye, dtype=np.float64).tolist()
+    s.forward = np.asarray(forward, dtype=np.float64).tolist()
     s.near = float(near)
     s.thickness = float(thickness)
     s.perspective = int(bool(perspective))
@@ -716,4 +719,4 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     status = lib.ht_hidden_back_faces(s, ffi.from_buffer(scratch), size,
                                       ffi.from_buffer("uint8_t[]", hidden), count)
     _check("ht_hidden_back_faces", status)
-    return hidden.astype(bool)
+    return hidden.view(np.bool_)  # (0 or 1 each)

@@ -64,14 +64,18 @@ ENVIRONMENT = {
 #: (field, variable, whole number?) for each limit, worked out once: a render
 #: reads the limits, and dataclasses.fields() is dear next to the reads.
 _VARIABLES = tuple((f.name, ENVIRONMENT[f.name], f.type in ("int", int)) for f in fields(Limits))
+_NONE_SET = [None] * len(_VARIABLES)
+_DEFAULTS = Limits()
 
 
 def current_limits(environ: Optional[Mapping[str, str]] = None) -> Limits:
     """The defaults, overridden by any of the HALFTONE_MAX_* variables set."""
     environ = os.environ if environ is None else environ
+    texts = [environ.get(name) for _, name, _ in _VARIABLES]
+    if texts == _NONE_SET:
+        return _DEFAULTS  # (as a render finds them, most of the time)
     values = {}
-    for field_name, name, whole in _VARIABLES:
-        text = environ.get(name)
+    for (field_name, name, whole), text in zip(_VARIABLES, texts):
         if text is None or text.strip() == "":
             continue
         if whole:

@@ -201,7 +201,9 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times = {}
 
     t = time.perf_counter()
-    view = make_view(scene.camera, width, height)
+    view = scene.derived.get(("view", width, height))
+    if view is None:  # (a View is immutable: one a scene and size)
+        view = scene.derived[("view", width, height)] = make_view(scene.camera, width, height)
     hidden = None
     geometry_on = geometry_threads(scene.n_polygons, options)
     if options.cull:

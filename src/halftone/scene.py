@@ -14,6 +14,7 @@ import os
 import threading
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import cached_property
 from itertools import chain
 from typing import Any, Optional
 
@@ -56,6 +57,11 @@ class Camera:
     scale: float = 1.0
     near: float = 0.001
 
+    def __post_init__(self):
+        for a in (self.eye, self.target, self.up):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+
 
 @dataclass(frozen=True)
 class Light:
@@ -89,11 +95,26 @@ class Scene:
     bit_depth: int = 8
     overlay: tuple = ()                     # lines and text drawn over the picture (overlay.py)
 
+    def __post_init__(self):
+        # Read-only, so that what is worked out from the arrays once (is_gray,
+        # the material table, ``derived``) stays true of them.
+        for a in (self.background, self.vertices, self.offsets, self.colors, self.materials):
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+
     @property
     def n_polygons(self) -> int:
         return len(self.offsets) - 1
 
-    @property
+    @cached_property
+    def derived(self) -> dict:
+        """What other modules work out from the scene once and keep here, each
+        under a key of its own (render.py's views by image size, flat mode's
+        colour table): a small scene's render took some 150 microseconds in
+        Python, a third of it such values found again each time."""
+        return {}
+
+    @cached_property
     def is_gray(self) -> bool:
         """True when every colour in the scene is a gray, so the picture is too."""
         def gray(rgb: np.ndarray) -> bool:
@@ -118,9 +139,21 @@ class Scene:
 
     def material_of_all(self) -> MaterialTable:
         """The material table, also when every polygon has the scene's material."""
+        return self._material_of_all
+
+    @cached_property
+    def _material_of_all(self) -> MaterialTable:
         if self.material_table is not None:
             return self.material_table
         return _materials.uniform_table(self.material, self.n_polygons)
+
+    @cached_property
+    def translucent(self) -> Optional[np.ndarray]:
+        """Bool (n,) of the polygons with opacity < 1, or None when all are opaque."""
+        mask = self.material_of_all().translucent()
+        if mask is not None:
+            mask.flags.writeable = False
+        return mask
 
 
 # --- Reading ------------------------------------------------------------------

@@ -93,7 +93,7 @@ def translucent_polygons(scene: Scene, screen: ScreenPolygons, mode: Optional[st
     """Bool (n,) of the screen polygons the kernel must layer (opacity < 1), or None."""
     if resolve_mode(scene, mode) == "lines" or len(screen.source_index) == 0:
         return None
-    see_through = scene.material_of_all().translucent()
+    see_through = scene.translucent
     if see_through is None:
         return None
     mask = see_through[screen.source_index]
@@ -104,7 +104,7 @@ def opaque_polygons(scene: Scene, mode: Optional[str] = None) -> Optional[np.nda
     """Bool (n,) of the scene polygons that hide what is behind them, or None when all do."""
     if resolve_mode(scene, mode) == "lines" or scene.n_polygons == 0:
         return None
-    see_through = scene.material_of_all().translucent()
+    see_through = scene.translucent
     return None if see_through is None else ~see_through
 
 
@@ -172,9 +172,17 @@ def _shape(image: np.ndarray, height: int, width: int, gray: bool) -> np.ndarray
 
 
 def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarray:
-    """Each screen polygon's own colour, and the background last."""
-    # (take(): several times faster than indexing with an array)
-    rgb = np.concatenate([np.take(scene.colors, screen.source_index, axis=0), scene.background[None, :]])
+    """Each screen polygon's own colour, and the background last (read-only)."""
+    everyone = scene.derived.get("flat_table")
+    if everyone is None:  # every scene polygon's, once a scene
+        everyone = np.concatenate([scene.colors, scene.background[None, :]])
+        everyone.flags.writeable = False
+        scene.derived["flat_table"] = everyone
+    if len(screen.source_index) == scene.n_polygons:
+        rgb = everyone  # all of them, in order (the projection keeps it)
+    else:
+        # (take(): several times faster than indexing with an array)
+        rgb = np.take(everyone, np.append(screen.source_index, scene.n_polygons), axis=0)
     return rgb[:, :channels] if channels == 1 else rgb
 
 
