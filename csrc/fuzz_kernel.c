@@ -349,6 +349,39 @@ static void renumber_made_up(reader *r)
     free(records);
 }
 
+/* ht_shade_table on a made-up table and ids, -1 and those out of range
+ * among them: each pixel its id's row, bit for bit, or refused unwritten. */
+static void shade_table_made_up(reader *r)
+{
+    const int64_t rows = (int64_t)(take(r, 1) % 6) - 1, n = (int64_t)(take(r, 1) % 40) - 1;
+    const int32_t channels = (int32_t)(take(r, 1) % 6);
+    double table[5 * 5];
+    for (int i = 0; i < 25; i++) {  /* any bits: NaNs too, compared as bits */
+        const uint64_t bits = take(r, 8);
+        memcpy(&table[i], &bits, sizeof bits);
+    }
+    int32_t ids[40];
+    double out[40 * 5], before[40 * 5];
+    for (int64_t i = 0; i < n; i++)
+        ids[i] = take(r, 1) % 16 == 0 ? (int32_t)take(r, 4) : (int32_t)(take(r, 1) % 7) - 1;
+    for (int i = 0; i < 40 * 5; i++) out[i] = before[i] = 7.0;
+    const int status = ht_shade_table(rows > 0 ? table : NULL, rows, channels, n > 0 ? ids : NULL, n,
+                                      n > 0 ? out : NULL);
+    if (status != HT_OK && status != HT_ERR_ARGUMENT) fail("ht_shade_table: unexpected status");
+    int valid = rows >= 1 && channels >= 1 && channels <= 4 && n >= 0;
+    for (int64_t i = 0; i < n && valid; i++) valid = ids[i] >= -1 && ids[i] < rows - 1;
+    if ((status == HT_OK) != valid) fail("ht_shade_table: accepted what it should refuse, or the reverse");
+    if (status != HT_OK) {
+        if (memcmp(out, before, sizeof out) != 0) fail("ht_shade_table: refused, but wrote");
+        return;
+    }
+    for (int64_t i = 0; i < n; i++) {
+        const int64_t row = ids[i] < 0 ? rows - 1 : ids[i];
+        if (memcmp(&out[i * channels], &table[row * channels], (size_t)channels * sizeof(double)) != 0)
+            fail("ht_shade_table: a pixel not its row of the table");
+    }
+}
+
 /* ht_shade_lit on a made-up model: any numbers in every term (NaN,
  * infinities, zero distances, exponents of any size, negative or huge
  * polygon numbers and pixels), any lights, fog and thread count, every
@@ -890,6 +923,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     scan_made_up(&r);
     composite_made_up(&r);
     renumber_made_up(&r);
+    shade_table_made_up(&r);
     reader again = {data, size, 0};  /* the input read afresh: the calls above used most of it */
     shade_made_up(&again);
     free(planes);

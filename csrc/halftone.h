@@ -299,6 +299,13 @@ typedef struct ht_lit_counts {
 int ht_shade_lit(const ht_lit_model *model, const int32_t *ids, const int64_t *pixels, int64_t first,
                  int64_t n, int32_t width, int32_t threads, double *out, ht_lit_counts *counts);
 
+/* out[i][channels] = row ids[i] of table [rows][channels] (-1: the last
+ * row, the background's), for i < n: a picture whose polygons each have one
+ * value all over (flat mode).  channels 1 to 4.  HT_ERR_ARGUMENT (and nothing
+ * written) for an id outside -1 .. rows - 2. */
+int ht_shade_table(const double *table, int64_t rows, int32_t channels, const int32_t *ids, int64_t n,
+                   double *out);
+
 /* World polygons, for finding the back faces of closed surfaces (closed.c). */
 typedef struct ht_back_faces_input {
     int64_t n_polygons;

@@ -304,3 +304,37 @@ int ht_shade_lit(const ht_lit_model *m, const int32_t *ids, const int64_t *pixel
     }
     return HT_OK;
 }
+
+int ht_shade_table(const double *table, int64_t rows, int32_t channels, const int32_t *ids, int64_t n,
+                   double *out)
+{
+    if (!table || rows < 1 || channels < 1 || channels > 4 || n < 0 || (n > 0 && (!ids || !out)))
+        return HT_ERR_ARGUMENT;
+    int bad = 0;
+    for (int64_t i = 0; i < n; i++) bad |= ids[i] < -1 || ids[i] >= rows - 1;  /* (no branch a pixel) */
+    if (bad) return HT_ERR_ARGUMENT;
+    const double *background = table + (rows - 1) * channels;
+    /* A run of one polygon is usual: its row is looked up once a run */
+    int32_t last = -2;
+    const double *row = background;
+    if (channels == 3) {
+        for (int64_t i = 0; i < n; i++) {
+            if (ids[i] != last) {
+                last = ids[i];
+                row = last < 0 ? background : table + 3 * (int64_t)last;
+            }
+            out[3 * i] = row[0];
+            out[3 * i + 1] = row[1];
+            out[3 * i + 2] = row[2];
+        }
+        return HT_OK;
+    }
+    for (int64_t i = 0; i < n; i++) {
+        if (ids[i] != last) {
+            last = ids[i];
+            row = last < 0 ? background : table + channels * (int64_t)last;
+        }
+        for (int32_t c = 0; c < channels; c++) out[channels * i + c] = row[c];
+    }
+    return HT_OK;
+}

@@ -235,3 +235,26 @@ def test_a_model_with_codes_or_shapes_out_of_range_is_refused():
         kernel.LitModel(**base, **dict(good, normals=np.ascontiguousarray(good["normals"].T)))
     with pytest.raises(ValueError, match="plane_h missing"):
         kernel.LitModel(**base, **{k: v for k, v in good.items() if k != "plane_h"})
+
+
+@pytest.mark.parametrize("channels", [1, 3, 4])
+def test_a_table_picture_is_each_ids_row_bit_for_bit(channels):
+    rng = np.random.default_rng(channels)
+    table = rng.random((6, channels))
+    table[2, 0] = np.nan  # (copied as bits)
+    ids = rng.integers(-1, 5, size=(37, 23)).astype(np.int32)
+    ids[3, :] = 4  # a run
+    got = kernel.shade_table(table, ids)
+    expected = np.take(table, np.where(ids.ravel() < 0, 5, ids.ravel()), axis=0)
+    assert got.shape == (ids.size, channels)
+    assert got.tobytes() == expected.tobytes()
+
+
+def test_a_table_picture_refuses_ids_outside_the_table():
+    table = np.zeros((3, 3))
+    for bad in (2, -2, 2**31 - 1):
+        with pytest.raises(ValueError, match="out of -1 .. 1"):
+            kernel.shade_table(table, np.array([0, bad, 1], dtype=np.int32))
+    with pytest.raises(ValueError, match="table"):
+        kernel.shade_table(np.zeros((3, 5)), np.zeros(2, dtype=np.int32))
+    assert kernel.shade_table(table, np.zeros(0, dtype=np.int32)).shape == (0, 3)

@@ -19,6 +19,7 @@ from typing import Optional
 
 import numpy as np
 
+from halftone import kernel
 from halftone.camera import ScreenPolygons
 from halftone.composite import LayerTable, TransparencyError, composite, translucent
 from halftone.lighting import LightingModel, to_channels
@@ -191,8 +192,7 @@ def _flat(scene, screen, kernel_ids, channels, info, table=None) -> np.ndarray:
     info.update({"lighting": False})
     if table is None:
         table = _flat_table(scene, screen, channels)
-    # (native indices: take() is twice as fast with them)
-    return np.take(table, kernel_ids.ravel().astype(np.intp), axis=0)
+    return kernel.shade_table(table, kernel_ids)
 
 
 def polygon_values(scene: Scene, screen: ScreenPolygons, mode: Optional[str] = None) -> Optional[np.ndarray]:
