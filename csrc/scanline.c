@@ -70,8 +70,12 @@ typedef struct row_polygon {
 
 typedef struct line_item {
     double x_min, x_max;
-    int32_t p;  /* index into the row's polygons */
+    int32_t p;        /* index into the row's polygons */
+    int32_t between;  /* without anti-aliasing, a polygon of two crossings (x_min and
+                         x_max): the winding number between them; else NOT_TWO */
 } line_item;
+
+enum { NOT_TWO = INT32_MIN };
 
 typedef struct scanline {
     const ht_polygons *polygons;
@@ -433,6 +437,11 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
             r = HT_DISJOINT;
         } else if (s->aa != 0) {
             r = relation_band(s, &s->rows[it.p], u, v);
+        } else if (it.between != NOT_TWO && it.x_min < u - HT_SQUARE_MARGIN && it.x_max > v + HT_SQUARE_MARGIN) {
+            /* two crossings, one each side: relation_1d's answer, from the item */
+            r = it.between != 0 ? HT_SURROUNDING : HT_DISJOINT;
+        } else if (it.between != NOT_TWO && (it.x_min >= u - HT_SQUARE_MARGIN || it.x_max <= v + HT_SQUARE_MARGIN)) {
+            r = HT_INTERSECTING;  /* (one of the two within reach: neither is beyond it) */
         } else {
             r = relation_1d(s, &s->rows[it.p], u, v);
         }
@@ -629,6 +638,7 @@ static row_polygon *add_row_polygon(scanline *s, int32_t k, double x_min, double
     s->list[p].x_min = x_min;
     s->list[p].x_max = x_max;
     s->list[p].p = p;
+    s->list[p].between = NOT_TWO;
     return rp;
 }
 
@@ -641,6 +651,8 @@ static void rows_from_crossings(scanline *s, int64_t n_cross)
         row_polygon *rp = add_row_polygon(s, s->cross[i].k, s->cross[i].x, s->cross[j - 1].x);
         rp->first = (int32_t)i;
         rp->count = (int32_t)(j - i);
+        if (j - i == 2 && !isnan(s->cross[i].x) && !isnan(s->cross[i + 1].x))
+            s->list[s->n_rows - 1].between = s->suffix[i + 1];
         i = j;
     }
 }
