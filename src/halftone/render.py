@@ -240,37 +240,36 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     times["scan"] = time.perf_counter() - t
 
     t = time.perf_counter()
+    # Kernel polygon numbers back to the scene's indices, for the map and the
+    # display file: the same numbers when every polygon went to the kernel
+    # (the projection keeps them in order), so nothing to look up then.  The
+    # records are copied either way: the kernel's are views of buffers with
+    # room for a record per pixel, which a result kept would keep whole.
+    scene_entries = entries.copy()
+    if len(screen.source_index) == scene.n_polygons:
+        ids = kernel_ids
+        scene_segments, scene_fragments = kernel.copy_records(segments), kernel.copy_records(fragments)
+    else:
+        lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
+        ids = np.take(lookup, kernel_ids)  # -1 takes the last (and one out of range raises)
+        scene_entries[:, 4] = np.take(lookup, entries[:, 4])
+        scene_segments = kernel.renumbered(segments, ("left", "right"), lookup)
+        scene_fragments = kernel.renumbered(fragments, ("polygon",), lookup)
     shading_stats = {}
-    table = polygon_values(scene, screen, options.mode)  # flat: each polygon's one value
+    table = polygon_values(scene, options.mode)  # flat: each polygon's one value, by scene numbers
     image = shade(scene, screen, kernel_ids, mode=options.mode, falloff=options.falloff,
                   highlight=options.highlight, stats=shading_stats,
                   entries=entries if layers is not None else None, layers=layers,
-                  threads=shade_threads(width * height, options), table=table)
+                  threads=shade_threads(width * height, options), table=table, ids=ids)
     if len(fragments):
         if table is not None:  # (no value a fragment to make)
-            composite(image, fragments, table=table)
+            composite(image, scene_fragments, table=table)
         else:
             values = point_values(scene, screen, fragment_pixels(fragments, width), fragments["polygon"],
                                   width, mode=options.mode, falloff=options.falloff,
                                   highlight=options.highlight,
                                   threads=shade_threads(len(fragments), options))
             composite(image, fragments, values)
-    # Kernel polygon numbers back to the scene's indices, for the map and the
-    # display file: the same numbers when every polygon went to the kernel
-    # (the projection keeps them in order), so nothing to look up then.  The
-    # records are copied either way: the kernel's are views of buffers with
-    # room for a record per pixel, which a result kept would keep whole.
-    if len(screen.source_index) == scene.n_polygons:
-        ids = kernel_ids
-        scene_entries = entries.copy()
-        scene_segments, scene_fragments = kernel.copy_records(segments), kernel.copy_records(fragments)
-    else:
-        lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
-        ids = np.take(lookup, kernel_ids)  # -1 takes the last (and one out of range raises)
-        scene_entries = entries.copy()
-        scene_entries[:, 4] = np.take(lookup, entries[:, 4])
-        scene_segments = kernel.renumbered(segments, ("left", "right"), lookup)
-        scene_fragments = kernel.renumbered(fragments, ("polygon",), lookup)
     times["shade"] = time.perf_counter() - t
 
     stats = {

@@ -50,7 +50,7 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
           mode: Optional[str] = None, falloff: Optional[str] = None, highlight: Optional[str] = None,
           stats: Optional[dict] = None, entries: Optional[np.ndarray] = None,
           layers: Optional[LayerTable] = None, threads: int = 1,
-          table: Optional[np.ndarray] = None) -> np.ndarray:
+          table: Optional[np.ndarray] = None, ids: Optional[np.ndarray] = None) -> np.ndarray:
     """The picture in [0, 1]: (height, width) when gray, else (height, width, 3).
 
     ``kernel_ids`` is the scanned map of screen polygon numbers (-1: background).
@@ -58,8 +58,9 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
     evaluated goes into ``stats`` (a dict) if given.  Translucent polygons
     need the display file's square records ``entries`` (kernel numbers) and
     their ``layers`` (composite.py).  The lit modes evaluate their pixels on
-    ``threads`` threads (the same picture on any number).  ``table``: flat
-    mode's polygon_values, when the caller has them already.
+    ``threads`` threads (the same picture on any number).  ``table`` and
+    ``ids``: flat mode's polygon_values and the map in scene numbers, when
+    the caller has them already.
     """
     mode = resolve_mode(scene, mode)
     channels = picture_channels(scene, mode)
@@ -68,7 +69,7 @@ def shade(scene: Scene, screen: ScreenPolygons, kernel_ids: np.ndarray, *,
     if mode == "lines":
         image = _lines(scene, screen, kernel_ids, channels, info)
     elif mode == "flat":
-        image = _flat(scene, screen, kernel_ids, channels, info, table)
+        image = _flat(scene, screen, kernel_ids, channels, info, table, ids)
     else:
         image = _lit(scene, screen, kernel_ids, mode, channels, falloff, highlight, info, entries, layers,
                      threads)
@@ -172,37 +173,45 @@ def _shape(image: np.ndarray, height: int, width: int, gray: bool) -> np.ndarray
     return image.reshape(height, width) if gray else image.reshape(height, width, 3)
 
 
-def _flat_table(scene: Scene, screen: ScreenPolygons, channels: int) -> np.ndarray:
-    """Each screen polygon's own colour, and the background last (read-only)."""
+def _flat_table(scene: Scene, channels: int) -> np.ndarray:
+    """Each scene polygon's own colour, and the background last (read-only, kept on the scene)."""
     everyone = scene.derived.get("flat_table")
-    if everyone is None:  # every scene polygon's, once a scene
+    if everyone is None:
         everyone = np.concatenate([scene.colors, scene.background[None, :]])
         everyone.flags.writeable = False
         scene.derived["flat_table"] = everyone
-    if len(screen.source_index) == scene.n_polygons:
-        rgb = everyone  # all of them, in order (the projection keeps it)
-    else:
-        # (take(): several times faster than indexing with an array)
-        rgb = np.take(everyone, np.append(screen.source_index, scene.n_polygons), axis=0)
-    return rgb[:, :channels] if channels == 1 else rgb
+    return everyone[:, :channels] if channels == 1 else everyone
 
 
-def _flat(scene, screen, kernel_ids, channels, info, table=None) -> np.ndarray:
+def scene_numbers(screen: ScreenPolygons, kernel_ids: np.ndarray, n_scene: int) -> np.ndarray:
+    """Screen (kernel) polygon numbers as scene ones, int32, -1 kept."""
+    if len(screen.source_index) == n_scene:
+        return kernel_ids  # every polygon went to the kernel, in order (the projection keeps it)
+    lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
+    return np.take(lookup, kernel_ids)  # -1 takes the last (and one out of range raises)
+
+
+def _flat(scene, screen, kernel_ids, channels, info, table=None, ids=None) -> np.ndarray:
     """`flat` mode: every polygon exactly its colour, no lighting (the error benchmark's)."""
     info.update({"lighting": False})
     if table is None:
-        table = _flat_table(scene, screen, channels)
-    return kernel.shade_table(table, kernel_ids)
+        table = _flat_table(scene, channels)
+    if ids is None:
+        ids = scene_numbers(screen, kernel_ids, scene.n_polygons)
+    # (by scene numbers: a table for the screen's polygons was a gather of
+    # all the colours of those kept, 0.4 ms a render of mesh_100k)
+    return kernel.shade_table(table, ids)
 
 
-def polygon_values(scene: Scene, screen: ScreenPolygons, mode: Optional[str] = None) -> Optional[np.ndarray]:
-    """(n + 1, channels): each screen polygon's value wherever it is seen, and
+def polygon_values(scene: Scene, mode: Optional[str] = None) -> Optional[np.ndarray]:
+    """(n + 1, channels): each scene polygon's value wherever it is seen, and
     the background's last, for a mode that gives a polygon one value all
-    over (flat); None for the others, whose values point_values gives."""
+    over (flat); None for the others, whose values point_values gives.
+    Indexed by scene polygon numbers (shade()'s ``ids``)."""
     mode = resolve_mode(scene, mode)
     if mode != "flat":
         return None
-    return _flat_table(scene, screen, picture_channels(scene, mode))
+    return _flat_table(scene, picture_channels(scene, mode))
 
 
 def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polygons: np.ndarray,
@@ -215,7 +224,8 @@ def point_values(scene: Scene, screen: ScreenPolygons, pixels: np.ndarray, polyg
     mode = resolve_mode(scene, mode)
     channels = picture_channels(scene, mode)
     if mode == "flat":  # (take() with native indices: four times as fast as indexing with int32)
-        return np.take(_flat_table(scene, screen, channels), polygons.astype(np.intp), axis=0)
+        numbers = scene_numbers(screen, np.asarray(polygons, dtype=np.int32), scene.n_polygons)
+        return np.take(_flat_table(scene, channels), numbers.astype(np.intp), axis=0)
     if mode == "lines":
         raise ValueError("lines mode draws the display file's points; it has nothing to anti-alias")
     model = LightingModel.build(scene, screen, mode, channels, falloff=falloff, highlight=highlight)
