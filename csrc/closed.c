@@ -35,12 +35,10 @@ typedef struct surface {
     double inverse;       /* 2^-scale                                         */
 } surface;
 
-/* What one thread finds of a surface from its faces: their box, and
- * whether they keep it a candidate (min and max, and "and", give the same
- * answers merged in any order). */
+/* What one thread finds of a surface from its faces: their box (min and
+ * max give the same answers merged in any order). */
 typedef struct surface_part {
     double lo[3], hi[3];
-    int32_t ok;
 } surface_part;
 
 typedef struct edge_record {
@@ -84,25 +82,6 @@ enum { CLOSED_MAX_THREADS = 8 };
 static int32_t closed_threads(int32_t asked)
 {
     return asked < 1 ? 1 : (asked > CLOSED_MAX_THREADS ? CLOSED_MAX_THREADS : asked);
-}
-
-size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_t threads)
-{
-    if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX
-        || threads < 1 || threads > HT_MAX_THREADS)
-        return 0;
-    threads = closed_threads(threads);
-    const size_t nv = (size_t)n_vertices, n = (size_t)n_polygons;
-    return n * sizeof(surface)                          /* per surface (at most n)    */
-         + (n + 2) * sizeof(surface_part)               /* one thread's part of them   */
-         + nv * sizeof(double)                          /* the faces' volume terms     */
-         + n * sizeof(double)                           /* and their areas             */
-         + nv * sizeof(deferred_edge)                   /* edges between threads' points */
-         + nv * (2 * sizeof(int32_t) + 1)               /* each vertex's point; each point's
-                                                           number for all, and if shared */
-         + tables_slots(nv, threads) * sizeof(int32_t)  /* vertex tables, then edges' starts */
-         + nv * sizeof(edge_record)                     /* edges by their lower point  */
-         + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
 }
 
 static uint64_t mix(uint64_t x)  /* splitmix64's finaliser */
@@ -558,15 +537,13 @@ typedef struct face_pass {
     surface_part *part;        /* [n_candidates]: this thread's own */
     double *volume_terms;      /* face f's fan triangles from offsets[f] - 2 f */
     double *areas;             /* [n] */
-    uint8_t *bad;              /* [n]: read, then each face's facing */
+    double *normals;           /* [n][3] */
     int64_t f_begin, f_end;
 } face_pass;
 
-/* Faces f_begin .. f_end - 1 of candidate surfaces: whether each is in
- * front of the near plane, the box of its vertices, its volume terms and
- * area, and which way it looks, for either orientation of its surface (into
- * its byte of `bad`, which has been read).  A surface found no candidate is
- * passed by for the rest of the faces here: nothing more of it matters. */
+/* Faces f_begin .. f_end - 1 of candidate surfaces: the box of its
+ * vertices, its volume terms and area, and its normal from its first
+ * vertex (which way it looks is the view's: back_faces_run). */
 static void *face_pass_run(void *arg)
 {
     face_pass *fp = arg;
@@ -575,7 +552,6 @@ static void *face_pass_run(void *arg)
     const int64_t *offsets = in->offsets;
     for (int32_t k = 0; k < fp->n_candidates; k++) {
         surface_part *p = &fp->part[k];
-        p->ok = 1;
         for (int d = 0; d < 3; d++) {
             p->lo[d] = INFINITY;
             p->hi[d] = -INFINITY;
@@ -586,11 +562,8 @@ static void *face_pass_run(void *arg)
         const surface *s = &fp->surfaces[fp->surface_of[f]];
         if (!s->ok) continue;
         surface_part *p = &fp->part[s->part];
-        if (!p->ok) continue;
         for (int64_t i = offsets[f]; i < offsets[f + 1]; i++) {
             const double *q = xyz + 3 * i;
-            const double rel[3] = {q[0] - in->eye[0], q[1] - in->eye[1], q[2] - in->eye[2]};
-            if (!(dot3(rel, in->forward) > in->near)) p->ok = 0;
             for (int d = 0; d < 3; d++) {
                 if (q[d] < p->lo[d]) p->lo[d] = q[d];
                 if (q[d] > p->hi[d]) p->hi[d] = q[d];
@@ -599,32 +572,86 @@ static void *face_pass_run(void *arg)
         fan(xyz, offsets[f], offsets[f + 1], s->origin, s->inverse, normal,
             fp->volume_terms + offsets[f] - 2 * f);
         fp->areas[f] = length3(normal);
-        const double *p0 = xyz + 3 * offsets[f];
-        fan(xyz, offsets[f], offsets[f + 1], p0, 1.0, normal, NULL);
-        double ray[3];
-        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
-        fp->bad[f] = (uint8_t)facing(normal, ray);
+        fan(xyz, offsets[f], offsets[f + 1], xyz + 3 * offsets[f], 1.0, fp->normals + 3 * f, NULL);
     }
     return NULL;
 }
 
-int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
-                         uint8_t *hidden, int64_t *n_hidden)
+/* The scratch ht_find_closed_surfaces uses (ht_hidden_back_faces' has its
+ * answer's arrays and the view's scratch before it). */
+static size_t closed_scratch_size(size_t n, size_t nv, int32_t threads)
 {
-    if (!in || !hidden || !n_hidden || !in->xyz || !in->offsets) return HT_ERR_ARGUMENT;
-    const int64_t n = in->n_polygons, nv = in->n_vertices;
+    return n * sizeof(surface)                          /* per surface (at most n)    */
+         + (n + 2) * sizeof(surface_part)               /* one thread's part of them   */
+         + nv * sizeof(double)                          /* the faces' volume terms     */
+         + n * sizeof(double)                           /* and their areas             */
+         + nv * sizeof(deferred_edge)                   /* edges between threads' points */
+         + nv * (2 * sizeof(int32_t) + 1)               /* each vertex's point; each point's
+                                                           number for all, and if shared */
+         + tables_slots(nv, threads) * sizeof(int32_t)  /* vertex tables, then edges' starts */
+         + nv * sizeof(edge_record)                     /* edges by their lower point  */
+         + n * (2 * sizeof(int32_t) + 1) + 64;          /* parent, surface, bad face   */
+}
+
+size_t ht_back_faces_view_scratch_size(int32_t n_surfaces, int32_t threads)
+{
+    if (n_surfaces < 0 || threads < 1 || threads > HT_MAX_THREADS) return 0;
+    return ((size_t)closed_threads(threads) + 1) * ((size_t)n_surfaces + 64);
+}
+
+/* ht_hidden_back_faces' scratch before ht_find_closed_surfaces' own: the
+ * surfaces' arrays and the view's scratch, each from a multiple of 16. */
+static size_t round16(size_t bytes)
+{
+    return (bytes + 15) & ~(size_t)15;
+}
+
+static size_t answer_bytes(size_t n, int32_t threads)
+{
+    return n * (sizeof(ht_closed_surface) + 3 * sizeof(double)) + round16(n * sizeof(int32_t))
+         + round16(ht_back_faces_view_scratch_size((int32_t)n, threads));
+}
+
+size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_t threads)
+{
+    if (n_polygons < 0 || n_vertices < 0 || n_polygons > INT32_MAX || n_vertices > INT32_MAX
+        || threads < 1 || threads > HT_MAX_THREADS)
+        return 0;
+    threads = closed_threads(threads);
+    return answer_bytes((size_t)n_polygons, threads) + closed_scratch_size((size_t)n_polygons, (size_t)n_vertices, threads);
+}
+
+/* The input's numbers in range (HT_ERR_ARGUMENT), and then, once the
+ * scratch is known to be enough (needed: its bytes), its offsets. */
+static int check_input(const ht_back_faces_input *in, size_t scratch_size, size_t needed)
+{
+    if (!in || !in->xyz || !in->offsets) return HT_ERR_ARGUMENT;
     if (in->threads < 0 || in->threads > HT_MAX_THREADS) return HT_ERR_ARGUMENT;
-    const size_t need = ht_back_faces_scratch_size(n, nv, in->threads < 1 ? 1 : in->threads);
-    if (need == 0) return HT_ERR_ARGUMENT;
-    if (!scratch || scratch_size < need) return HT_ERR_SCRATCH;
-    if (in->offsets[0] != 0 || in->offsets[n] != nv) return HT_ERR_OFFSETS;
+    if (ht_back_faces_scratch_size(in->n_polygons, in->n_vertices, in->threads < 1 ? 1 : in->threads) == 0)
+        return HT_ERR_ARGUMENT;
+    if (scratch_size < needed) return HT_ERR_SCRATCH;
+    const int64_t n = in->n_polygons;
+    if (in->offsets[0] != 0 || in->offsets[n] != in->n_vertices) return HT_ERR_OFFSETS;
     for (int64_t f = 0; f < n; f++)  /* offsets[f] >= 0 here, so no overflow */
         if (in->offsets[f + 1] < in->offsets[f] || in->offsets[f + 1] - in->offsets[f] < 3)
             return HT_ERR_OFFSETS;
+    return HT_OK;
+}
+
+int ht_find_closed_surfaces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
+                            ht_closed_surfaces *out)
+{
+    if (!in || !out) return HT_ERR_ARGUMENT;
+    const int checked = check_input(in, scratch ? scratch_size : 0,
+                                    closed_scratch_size((size_t)in->n_polygons, (size_t)in->n_vertices,
+                                                        closed_threads(in->threads)));
+    if (checked != HT_OK) return checked;
+    const int64_t n = in->n_polygons, nv = in->n_vertices;
+    if (n > 0 && (!out->surface_of || !out->normals || !out->surfaces)) return HT_ERR_ARGUMENT;
+    out->n_surfaces = 0;
     if (n < 4) {  /* a closed surface has four faces at least */
         if (!ht__all_finite(in->xyz, 3 * nv)) return HT_ERR_NONFINITE;
-        memset(hidden, 0, (size_t)n);
-        *n_hidden = 0;
+        for (int64_t f = 0; f < n; f++) out->surface_of[f] = -1;
         return HT_OK;
     }
 
@@ -652,7 +679,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     at += (size_t)n * sizeof(int32_t);
     int32_t *surface_of = (int32_t *)at;
     at += (size_t)n * sizeof(int32_t);
-    uint8_t *bad = (uint8_t *)at;  /* then, once read, each face's facing (below) */
+    uint8_t *bad = (uint8_t *)at;
     at += (size_t)n;
     uint8_t *shared = (uint8_t *)at;
 
@@ -685,8 +712,6 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
     ht__run_threads(threads, weld_run, shares, sizeof shares[0]);
     for (int32_t t = 0; t < threads; t++)
         if (shares[t].n_points < 0) return HT_ERR_NONFINITE;
-    memset(hidden, 0, (size_t)n);
-    *n_hidden = 0;
     for (int64_t f = 0; f < n; f++) parent[f] = (int32_t)f;
     memset(bad, 0, (size_t)n);
     int32_t match_threads = threads;
@@ -749,23 +774,21 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
             surface_of[f] = surface_of[r];
         }
     }
-    /* Each surface: closed, opaque, in front of the near plane, its box,
-     * its volume (whose sign says which way its faces point) and its area.
-     * In front of the near plane puts the eye outside it too: a surface
-     * round the eye would pass behind it as well, and so would one of its
-     * vertices.  The volume is taken from a point on the surface, so its
-     * rounding is that of the surface's size, not of its distance from the
-     * world's origin.  The faces are shared among the threads, each finding
-     * its part of each surface and each face's terms; the terms are then
-     * summed in the faces' order, so the sums are the same bits on any
-     * number of threads. */
+    /* Each surface: closed, opaque, its box, its volume (whose sign says
+     * which way its faces point) and its area.  The volume is taken from a
+     * point on the surface, so its rounding is that of the surface's size,
+     * not of its distance from the world's origin.  The faces are shared
+     * among the threads, each finding its part of each surface and each
+     * face's terms; the terms are then summed in the faces' order, so the
+     * sums are the same bits on any number of threads. */
     /* Surfaces with a face that is bad (or not opaque) are out: the others
      * are numbered for the threads' parts of them (a mesh is one). */
     for (int64_t f = 0; f < n; f++)
         if (bad[f] || (in->opaque && !in->opaque[f])) surfaces[surface_of[f]].ok = 0;
     int32_t n_candidates = 0;
     for (int32_t k = 0; k < n_surfaces; k++) surfaces[k].part = surfaces[k].ok ? n_candidates++ : -1;
-    if (n_candidates == 0) return HT_OK;  /* nothing hidden */
+    for (int64_t f = 0; f < n; f++) out->surface_of[f] = surfaces[surface_of[f]].part;
+    if (n_candidates == 0) return HT_OK;  /* nothing can be hidden */
     /* Each thread's part of the candidates, two apart (a mesh's one part on
      * each thread, side by side, would pass its cache line between the
      * cores at every face), where the vertex tables and edge lists were:
@@ -785,7 +808,7 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         fp->part = parts + (size_t)t * ((size_t)n_candidates + 2);
         fp->volume_terms = volume_terms;
         fp->areas = areas;
-        fp->bad = bad;
+        fp->normals = out->normals;
         fp->f_begin = n * t / face_threads;  /* (n <= INT32_MAX: no overflow) */
         fp->f_end = n * (t + 1) / face_threads;
     }
@@ -795,7 +818,6 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         if (!s->ok) continue;
         for (int32_t t = 0; t < face_threads; t++) {
             const surface_part *p = &passes[t].part[s->part];
-            s->ok &= p->ok;
             for (int d = 0; d < 3; d++) {
                 s->lo[d] = ht__fmin(s->lo[d], p->lo[d]);
                 s->hi[d] = ht__fmax(s->hi[d], p->hi[d]);
@@ -809,35 +831,178 @@ int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t sc
         for (int64_t i = 0; i < offsets[f + 1] - offsets[f] - 2; i++) s->volume += term[i];
         s->area += areas[f];
     }
-    /* Too thin to trust: its mean thickness (volume over area) under
-     * in->thickness of its size.  Faces back to back are a tie, not one in
-     * front of the other, and faces that leave their planes by as much as
-     * the scene allows can enclose a sliver of volume between them. */
     for (int32_t k = 0; k < n_surfaces; k++) {
-        surface *s = &surfaces[k];
-        double diagonal2 = 0;
+        const surface *s = &surfaces[k];
+        if (!s->ok) continue;
+        ht_closed_surface *o = &out->surfaces[s->part];
+        o->volume = s->volume;
+        o->area = s->area;
+        o->diagonal2 = 0;
         for (int d = 0; d < 3; d++) {
             const double side = (s->hi[d] - s->lo[d]) * s->inverse;
-            diagonal2 += side * side;
+            o->diagonal2 += side * side;
+            o->lo[d] = s->lo[d];
+            o->hi[d] = s->hi[d];
         }
-        /* V / A > t d, with s->volume = 6 V and s->area = 2 A, all three in units of 2^scale.
-         * A sum that left the range (a first face 1e-100 of its surface,
-         * whose units make the others' volumes overflow) has lost its sign:
-         * such a surface keeps its back faces. */
-        if (!isfinite(s->volume) || !isfinite(s->area)
-            || !(fabs(s->volume) > 3 * s->area * in->thickness * sqrt(diagonal2)))
-            s->ok = 0;
     }
+    out->n_surfaces = n_candidates;
+    return HT_OK;
+}
 
+/* One thread's faces of the pass for a view. */
+typedef struct view_pass {
+    const ht_back_faces_input *in;
+    const ht_closed_surfaces *cs;
+    const uint8_t *state;    /* [n_surfaces]: SURFACE_* */
+    uint8_t *behind;         /* [n_surfaces]: this thread's own: a vertex at or behind the near plane */
+    uint8_t *facing;         /* [n]: each face's facing() bits */
+    int64_t f_begin, f_end;
+} view_pass;
+
+enum { SURFACE_OUT = 0, SURFACE_IN_FRONT = 1, SURFACE_CHECK_VERTICES = 2 };
+
+/* Is every vertex of face f in front of the near plane? */
+static int face_in_front(const ht_back_faces_input *in, int64_t f)
+{
+    for (int64_t i = in->offsets[f]; i < in->offsets[f + 1]; i++) {
+        const double *q = in->xyz + 3 * i;
+        const double rel[3] = {q[0] - in->eye[0], q[1] - in->eye[1], q[2] - in->eye[2]};
+        if (!(dot3(rel, in->forward) > in->near)) return 0;
+    }
+    return 1;
+}
+
+static void *view_pass_run(void *arg)
+{
+    view_pass *vp = arg;
+    const ht_back_faces_input *in = vp->in;
+    const double *xyz = in->xyz;
+    for (int64_t f = vp->f_begin; f < vp->f_end; f++) {
+        const int32_t k = vp->cs->surface_of[f];
+        if (k < 0 || vp->state[k] == SURFACE_OUT || vp->behind[k]) continue;
+        if (vp->state[k] == SURFACE_CHECK_VERTICES && !face_in_front(in, f)) {
+            vp->behind[k] = 1;
+            continue;
+        }
+        const double *p0 = xyz + 3 * in->offsets[f];
+        double ray[3];
+        for (int d = 0; d < 3; d++) ray[d] = in->perspective ? p0[d] - in->eye[d] : in->forward[d];
+        vp->facing[f] = (uint8_t)facing(vp->cs->normals + 3 * f, ray);
+    }
+    return NULL;
+}
+
+/* Is all of the box in front of the near plane, by a margin no rounding
+ * of a vertex's depth in it crosses?  (Else its vertices are asked.) */
+static int box_in_front(const ht_back_faces_input *in, const double *lo, const double *hi)
+{
+    /* A vertex's depth and a corner's are each within some ulps of this of
+     * their own, and the vertex's is no less than the least corner's */
+    double size = fabs(in->near);
+    for (int d = 0; d < 3; d++) size += (ht__fmax(fabs(lo[d]), fabs(hi[d])) + fabs(in->eye[d])) * fabs(in->forward[d]);
+    const double margin = 1e-9 * size;
+    for (int c = 0; c < 8; c++) {
+        const double q[3] = {(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
+        const double rel[3] = {q[0] - in->eye[0], q[1] - in->eye[1], q[2] - in->eye[2]};
+        if (!(dot3(rel, in->forward) > in->near + margin)) return 0;
+    }
+    return 1;
+}
+
+int ht_back_faces_in_view(const ht_back_faces_input *in, const ht_closed_surfaces *cs,
+                          void *scratch, size_t scratch_size, uint8_t *hidden, int64_t *n_hidden)
+{
+    if (!in || !cs || !hidden || !n_hidden || cs->n_surfaces < 0 || cs->n_surfaces > in->n_polygons)
+        return HT_ERR_ARGUMENT;
+    const int32_t m = cs->n_surfaces, threads = closed_threads(in->threads);
+    const int checked = check_input(in, scratch ? scratch_size : 0, ht_back_faces_view_scratch_size(m, threads));
+    if (checked != HT_OK) return checked;
+    const int64_t n = in->n_polygons;
+    if (n > 0 && (!cs->surface_of || !cs->normals || (m > 0 && !cs->surfaces))) return HT_ERR_ARGUMENT;
+    for (int64_t f = 0; f < n; f++)
+        if (cs->surface_of[f] < -1 || cs->surface_of[f] >= m) return HT_ERR_ARGUMENT;
+    memset(hidden, 0, (size_t)n);
+    *n_hidden = 0;
+    if (m == 0) return HT_OK;
+    /* Each surface: not flat, and in front of the near plane (its box, or
+     * else every vertex), which puts the eye outside it too: a surface
+     * round the eye would pass behind it as well, and so would one of its
+     * vertices. */
+    uint8_t *state = scratch, *behind = state + m + 64;
+    int any = 0;
+    for (int32_t k = 0; k < m; k++) {
+        const ht_closed_surface *s = &cs->surfaces[k];
+        /* Too thin to trust: its mean thickness (volume over area) under
+         * in->thickness of its size.  Faces back to back are a tie, not one in
+         * front of the other, and faces that leave their planes by as much as
+         * the scene allows can enclose a sliver of volume between them.
+         * V / A > t d, with volume = 6 V and area = 2 A, all three in the
+         * surface's units.  A sum that left the range (a first face 1e-100
+         * of its surface, whose units make the others' volumes overflow) has
+         * lost its sign: such a surface keeps its back faces. */
+        if (!isfinite(s->volume) || !isfinite(s->area)
+            || !(fabs(s->volume) > 3 * s->area * in->thickness * sqrt(s->diagonal2)))
+            state[k] = SURFACE_OUT;
+        else
+            state[k] = box_in_front(in, s->lo, s->hi) ? SURFACE_IN_FRONT : SURFACE_CHECK_VERTICES;
+        any |= state[k] != SURFACE_OUT;
+    }
+    if (!any) return HT_OK;
+    view_pass passes[HT_MAX_THREADS];
+    for (int32_t t = 0; t < threads; t++) {
+        view_pass *vp = &passes[t];
+        vp->in = in;
+        vp->cs = cs;
+        vp->state = state;
+        vp->behind = behind + (size_t)t * ((size_t)m + 64);  /* (apart: a cache line between) */
+        memset(vp->behind, 0, (size_t)m);
+        vp->facing = hidden;  /* (each face's bits, made its answer below) */
+        vp->f_begin = n * t / threads;
+        vp->f_end = n * (t + 1) / threads;
+    }
+    ht__run_threads(threads, view_pass_run, passes, sizeof passes[0]);
+    for (int32_t t = 0; t < threads; t++)
+        for (int32_t k = 0; k < m; k++)
+            if (passes[t].behind[k]) state[k] = SURFACE_OUT;
     /* Back faces: the normal, turned by the surface's orientation to point
      * out, points along the ray that reaches the face. */
     int64_t count = 0;
     for (int64_t f = 0; f < n; f++) {
-        const surface *s = &surfaces[surface_of[f]];
-        if (!s->ok) continue;
-        hidden[f] = (bad[f] >> (s->volume > 0 ? 0 : 1)) & 1;
+        const int32_t k = cs->surface_of[f];
+        if (k < 0 || state[k] == SURFACE_OUT) {
+            hidden[f] = 0;
+            continue;
+        }
+        hidden[f] = (hidden[f] >> (cs->surfaces[k].volume > 0 ? 0 : 1)) & 1;
         count += hidden[f];
     }
     *n_hidden = count;
     return HT_OK;
+}
+
+int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
+                         uint8_t *hidden, int64_t *n_hidden)
+{
+    if (!in || !hidden || !n_hidden) return HT_ERR_ARGUMENT;
+    const int checked = check_input(in, scratch ? scratch_size : 0,
+                                    ht_back_faces_scratch_size(in->n_polygons, in->n_vertices,
+                                                               in->threads < 1 ? 1 : in->threads));
+    if (checked != HT_OK) return checked;
+    const int64_t n = in->n_polygons;
+    const int32_t threads = closed_threads(in->threads);
+    /* The answer's arrays first, doubles aligned; the surfaces' scratch after */
+    char *at = scratch;
+    ht_closed_surfaces cs;
+    cs.surfaces = (ht_closed_surface *)(void *)at;
+    at += (size_t)n * sizeof(ht_closed_surface);
+    cs.normals = (double *)(void *)at;
+    at += (size_t)n * 3 * sizeof(double);
+    cs.surface_of = (int32_t *)(void *)at;
+    at += round16((size_t)n * sizeof(int32_t));
+    const size_t view_size = ht_back_faces_view_scratch_size((int32_t)n, threads);
+    uint8_t *view_scratch = (uint8_t *)at;
+    at += round16(view_size);  /* (answer_bytes in all) */
+    const int status = ht_find_closed_surfaces(in, at, scratch_size - (size_t)(at - (char *)scratch), &cs);
+    if (status != HT_OK) return status;
+    return ht_back_faces_in_view(in, &cs, view_scratch, view_size, hidden, n_hidden);
 }

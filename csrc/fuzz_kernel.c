@@ -526,6 +526,42 @@ static void check_back_faces(const ht_back_faces_input *given, int32_t threads)
         free(scratch1);
         in.threads = threads;
     }
+    {  /* in two steps, the surfaces and then the view: the same status and faces */
+        const int64_t n = in.n_polygons;
+        ht_closed_surfaces cs;
+        cs.surface_of = xmalloc((size_t)n * sizeof(int32_t) + 4);
+        cs.normals = xmalloc((size_t)n * 3 * sizeof(double) + 8);
+        cs.surfaces = xmalloc((size_t)n * sizeof(ht_closed_surface) + 8);
+        cs.n_surfaces = -1;
+        int step = ht_find_closed_surfaces(&in, scratch, size, &cs);
+        uint8_t *hidden2 = xmalloc((size_t)n + 1);
+        int64_t count2 = -1;
+        if (step == HT_OK) {
+            if (cs.n_surfaces < 0 || cs.n_surfaces > n) fail("ht_find_closed_surfaces: surfaces out of range");
+            const size_t view_size = ht_back_faces_view_scratch_size(cs.n_surfaces, threads);
+            uint8_t *view_scratch = xmalloc(view_size);
+            step = ht_back_faces_in_view(&in, &cs, view_scratch, view_size, hidden2, &count2);
+            if (view_size > 1 && ht_back_faces_in_view(&in, &cs, view_scratch, view_size - 1, hidden2, &count2)
+                                     != HT_ERR_SCRATCH)
+                fail("ht_back_faces_in_view took too little scratch");
+            if (n > 0 && step == HT_OK) {  /* a face on a surface there is not: refused */
+                const int32_t kept = cs.surface_of[0];
+                cs.surface_of[0] = cs.n_surfaces;
+                if (ht_back_faces_in_view(&in, &cs, view_scratch, view_size, hidden2, &count2) != HT_ERR_ARGUMENT)
+                    fail("ht_back_faces_in_view: took a surface out of range");
+                cs.surface_of[0] = kept;
+                step = ht_back_faces_in_view(&in, &cs, view_scratch, view_size, hidden2, &count2);
+            }
+            free(view_scratch);
+        }
+        if (step != status
+            || (status == HT_OK && (count2 != count || memcmp(hidden, hidden2, (size_t)n) != 0)))
+            fail("ht_find_closed_surfaces then ht_back_faces_in_view: another answer than ht_hidden_back_faces");
+        free(hidden2);
+        free(cs.surfaces);
+        free(cs.normals);
+        free(cs.surface_of);
+    }
     if (size > 1 && ht_hidden_back_faces(&in, scratch, size - 1, hidden, &count) != HT_ERR_SCRATCH)
         fail("ht_hidden_back_faces took too little scratch");
     free(hidden);

@@ -333,9 +333,42 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_
  * oriented, opaque surface wholly in front of the near plane with the eye
  * outside it, and not flat: no ray reaches it before a front face of the
  * same surface.
- * Vertices are joined by exact equality of their coordinates. */
+ * Vertices are joined by exact equality of their coordinates.  The same as
+ * ht_find_closed_surfaces then ht_back_faces_in_view. */
 int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
                          uint8_t *hidden, int64_t *n_hidden);
+
+/* A closed surface that may hide its back faces, as no view changes it. */
+typedef struct ht_closed_surface {
+    double volume;      /* six times its signed volume: > 0 when its faces' normals point out */
+    double area;        /* twice its area                                                     */
+    double diagonal2;   /* its box's diagonal squared (all three in the surface's own units)  */
+    double lo[3], hi[3];  /* its box, in world units                                          */
+} ht_closed_surface;
+
+/* What of the back faces depends on no view: the faces' closed, opaque
+ * surfaces, and each face's normal (twice its fan normal, from its first
+ * vertex). */
+typedef struct ht_closed_surfaces {
+    int32_t *surface_of;          /* [n_polygons]: its surface's number, -1 if on none */
+    double *normals;              /* [n_polygons][3]                                   */
+    ht_closed_surface *surfaces;  /* [n_polygons] room; n_surfaces written              */
+    int32_t n_surfaces;
+} ht_closed_surfaces;
+
+/* The closed surfaces of in's polygons (in->eye, forward, near, thickness
+ * and perspective are not read), into out's arrays; scratch as for
+ * ht_hidden_back_faces. */
+int ht_find_closed_surfaces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
+                            ht_closed_surfaces *out);
+
+/* Bytes of scratch ht_back_faces_in_view needs for n_surfaces on `threads`. */
+size_t ht_back_faces_view_scratch_size(int32_t n_surfaces, int32_t threads);
+
+/* ht_hidden_back_faces for the view in `in`, from the closed surfaces
+ * ht_find_closed_surfaces found for the same polygons (and opaque flags). */
+int ht_back_faces_in_view(const ht_back_faces_input *in, const ht_closed_surfaces *surfaces,
+                          void *scratch, size_t scratch_size, uint8_t *hidden, int64_t *n_hidden);
 
 /* A camera's view of the world (camera.py's View), for ht_project. */
 typedef struct ht_view {

@@ -11,7 +11,7 @@ import pytest
 from halftone import kernel
 from halftone.bench_scenes import torus_mesh
 from halftone.camera import make_view
-from halftone.closed_surfaces import hidden_back_faces
+from halftone.closed_surfaces import closed_surfaces, hidden_back_faces
 from halftone.render import RenderOptions, render
 from halftone.scene import parse_scene
 import closed_reference
@@ -54,6 +54,10 @@ def hidden(data):
     assert np.array_equal(got, want), "C and numpy readings of the conditions disagree"
     for threads in (2, 3, 7):  # the faces shared among threads: the same answer
         assert np.array_equal(hidden_back_faces(scene.vertices, scene.offsets, view, threads=threads), got)
+        # in two steps, the surfaces found once and the view's part after
+        surfaces = closed_surfaces(scene.vertices, scene.offsets, threads=threads)
+        again = hidden_back_faces(scene.vertices, scene.offsets, view, threads=4 - threads % 3, surfaces=surfaces)
+        assert np.array_equal(again, got), "the surfaces found first, then the view: another answer"
     return got
 
 
@@ -328,3 +332,80 @@ def test_a_soup_of_faces_on_any_number_of_threads():
     mesh = [np.array(t) + [0, 0, -6] for t in torus_mesh(30, 14)]
     polygons = _tiny_surfaces(rng) + mesh
     _same_on_any_number_of_threads([polygons[i] for i in rng.permutation(len(polygons))])
+
+
+def _views_round(scene_data, rng, count):
+    """Cameras all round (and into) a scene's objects, as scene dicts."""
+    for i in range(count):
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        distance = rng.choice([0.3, 1.2, 2.0, 4.0, 9.0])  # some inside, some cut by the near plane
+        camera = {"eye": (direction * distance).tolist(), "target": rng.normal(scale=0.2, size=3).tolist(),
+                  "up": [0.0, 1.0, 0.0] if abs(direction[1]) < 0.9 else [1.0, 0.0, 0.0],
+                  "near": float(rng.choice([0.001, 0.5, 1.5])), "fov": 50}
+        if i % 3 == 0:
+            camera.update(projection="orthographic", scale=2.0)
+        yield {**scene_data, "camera": camera}
+
+
+def test_surfaces_found_once_give_every_views_back_faces():
+    rng = np.random.default_rng(7)
+    outlines = torus(20, 10) + cube((1.6, 0.0, 0.0), 0.4) + cube((-1.5, 0.3, 0.2), 0.3)
+    outlines.append([[0, 0, 2], [1, 0, 2], [0, 1, 2]])  # and an open face
+    data = scene_of(outlines)
+    base = parse_scene(data)
+    surfaces = closed_surfaces(base.vertices, base.offsets)
+    assert len(surfaces.surfaces) == 3 and (surfaces.surface_of >= 0).sum() == len(outlines) - 1
+    seen = set()
+    for view_data in _views_round(data, rng, 60):
+        scene = parse_scene(view_data)
+        view = make_view(scene.camera, 64, 48)
+        once = hidden_back_faces(scene.vertices, scene.offsets, view)
+        want = closed_reference.hidden_back_faces(scene.vertices, scene.offsets, view.eye, view.basis[2],
+                                                  view.perspective, view.near)
+        assert np.array_equal(once, want)
+        for threads in (1, 2):
+            assert np.array_equal(hidden_back_faces(scene.vertices, scene.offsets, view, threads=threads,
+                                                    surfaces=surfaces), once)
+        seen.add(int(once.sum()))
+    assert len(seen) > 3  # views that hide all three surfaces' back faces, some, and none
+
+
+@pytest.mark.parametrize("offset", [-1e-12, 0.0, 1e-12, 1e-6])
+def test_a_surface_at_the_near_plane_is_decided_by_its_vertices(offset):
+    """The near plane through a cube's nearest corner, or just before or
+    behind it: the box's quick test cannot tell, the vertices do."""
+    corner = 0.5 * np.sqrt(3.0)
+    eye = np.ones(3) / np.sqrt(3.0) * 3.0  # 3 from the centre, towards that corner
+    near = 3.0 - corner + offset  # the corner (0.5, 0.5, 0.5) is at depth 3 - corner
+    data = scene_of(cube(), camera={"eye": eye.tolist(), "target": [0, 0, 0], "up": [0, 1, 0],
+                                    "fov": 60, "near": float(near)})
+    got = hidden(data)  # (the same as the reference and the one-step answer, whichever)
+    if offset:
+        assert got.any() == (offset < 0)
+
+
+def test_a_scene_keeps_its_surfaces_and_culls_the_same_at_each_size():
+    data = scene_of(torus(24, 12))
+    scene = parse_scene(data)
+    first = render(scene, RenderOptions(width=64, height=48, method="quad"))
+    assert ("closed_surfaces", True) in scene.derived
+    kept = scene.derived[("closed_surfaces", True)]
+    for size in ((64, 48), (33, 71)):
+        again = render(scene, RenderOptions(width=size[0], height=size[1], method="quad"))
+        fresh = render(parse_scene(data), RenderOptions(width=size[0], height=size[1], method="quad"))
+        assert scene.derived[("closed_surfaces", True)] is kept
+        assert again.stats["polygons_culled"] == fresh.stats["polygons_culled"]
+        assert np.array_equal(again.ids, fresh.ids)
+    assert first.stats["polygons_culled"]["hidden_back_faces"] > 100
+
+
+def test_surfaces_not_of_these_polygons_are_refused():
+    scene = parse_scene(scene_of(cube()))
+    view = make_view(scene.camera, 32, 32)
+    surfaces = closed_surfaces(scene.vertices, scene.offsets)
+    with pytest.raises(ValueError, match="not those of these 3 polygons"):
+        hidden_back_faces(scene.vertices[:12], scene.offsets[:4], view, surfaces=surfaces)
+    broken = surfaces._replace(surface_of=np.full(6, 5, dtype=np.int32))
+    with pytest.raises(ValueError, match="surface number out of range"):
+        hidden_back_faces(scene.vertices, scene.offsets, view, surfaces=broken)

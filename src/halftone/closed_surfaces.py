@@ -45,7 +45,7 @@ from halftone.limits import Limits, current_limits
 
 def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
                       opaque: Optional[np.ndarray] = None, limits: Optional[Limits] = None,
-                      threads: int = 1) -> np.ndarray:
+                      threads: int = 1, surfaces: Optional[kernel.ClosedSurfaces] = None) -> np.ndarray:
     """Bool (n,): the scene polygons that are back faces of closed surfaces the eye is outside.
 
     vertices (m, 3) and offsets (n+1,) are the scene's world polygons and
@@ -54,10 +54,34 @@ def hidden_back_faces(vertices: np.ndarray, offsets: np.ndarray, view,
     (csrc/closed.c), near linear in the polygons, shared among ``threads``
     (runs of faces welded and matched each on its own, then the edges
     between them; the same answer on any number).  ``limits``: those in
-    force (read from the environment when None).
+    force (read from the environment when None).  ``surfaces``: what
+    closed_surfaces() found of the same polygons and ``opaque`` (no view
+    changes it), so that only the view's part is done.
     """
     return kernel.hidden_back_faces(vertices, offsets, view.eye, view.basis[2], view.perspective,
-                                    view.near, opaque, thickness=flat_thickness(limits), threads=threads)
+                                    view.near, opaque, thickness=flat_thickness(limits), threads=threads,
+                                    surfaces=surfaces)
+
+
+def closed_surfaces(vertices: np.ndarray, offsets: np.ndarray, opaque: Optional[np.ndarray] = None,
+                    threads: int = 1) -> kernel.ClosedSurfaces:
+    """The closed, opaque surfaces of world polygons, and their faces'
+    normals: all of the conditions above that no view changes (welding the
+    vertices and matching the edges are most of the work).  For
+    hidden_back_faces(surfaces=...)."""
+    return kernel.closed_surfaces(vertices, offsets, opaque, threads=threads)
+
+
+def scene_closed_surfaces(scene, opaque: Optional[np.ndarray], threads: int = 1) -> kernel.ClosedSurfaces:
+    """closed_surfaces() of a scene's polygons, found once a scene and kept
+    on it (its arrays are read-only): a scene rendered again, from another
+    view or at another size, only finds which faces look away.  ``opaque``
+    is opaque_polygons(scene, mode), one of two masks a scene has."""
+    key = ("closed_surfaces", opaque is None)
+    found = scene.derived.get(key)
+    if found is None:
+        found = scene.derived[key] = closed_surfaces(scene.vertices, scene.offsets, opaque, threads=threads)
+    return found
 
 
 def flat_thickness(limits: Optional[Limits] = None) -> float:

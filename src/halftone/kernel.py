@@ -690,32 +690,26 @@ def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarra
     return int(shared[0])
 
 
-def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
-                      near: float, opaque: Optional[np.ndarray] = None,
-                      thickness: float = 1e-4, threads: int = 1) -> np.ndarray:
-    """Bool (n,): the back faces of closed surfaces the eye is outside (csrc/closed.c).
+class ClosedSurfaces(NamedTuple):
+    """What of the back faces no view changes (ht_find_closed_surfaces): the
+    faces' closed, opaque surfaces and each face's normal."""
 
-    xyz (m, 3) and offsets (n+1,) are world polygons; the view looks from
-    ``eye`` along the unit vector ``forward`` and sees depths above ``near``;
-    ``opaque`` (bool (n,)) marks the polygons that hide what is behind them
-    (all, when None); a surface thinner (volume over area) than ``thickness``
-    of its box's diagonal is left whole.  See halftone.closed_surfaces for
-    the conditions.  ``threads`` (1 to 64) share the faces; the answer is the
-    same on any number.
-    """
+    surface_of: np.ndarray   # int32 (n,): the face's surface, -1 if on none
+    normals: np.ndarray      # float64 (n, 3): twice its fan normal from its first vertex
+    surfaces: np.ndarray     # float64 (m, 9): 6 volume, 2 area, box diagonal squared, box lo, box hi
+
+
+def _back_faces_input(xyz, offsets, eye=(0.0, 0.0, 0.0), forward=(0.0, 0.0, -1.0), perspective=True,
+                      near=0.0, opaque=None, thickness=1e-4, threads=1):
+    """An ht_back_faces_input over the arrays, and what it must keep alive."""
     xyz = _as_c(xyz, np.float64, (3,), "xyz")
     offsets = _as_c(offsets, np.int64, (), "offsets")
     n = len(offsets) - 1
-    hidden = np.zeros(max(n, 0), dtype=np.uint8)
-    if n < 1:
-        return hidden.astype(bool)
+    if n < 0:
+        raise ValueError("offsets: expected at least one value (0 for no polygons)")
     if not 1 <= threads <= 64:
         raise ValueError(f"threads must be from 1 to 64, got {threads}")
-    size = lib.ht_back_faces_scratch_size(n, xyz.shape[0], threads)
-    if size == 0:
-        raise ValueError(f"{n} polygons or {xyz.shape[0]} vertices out of the kernel's range")
-    scratch = scratch_bytes(size)
-    keep_alive = []
+    keep_alive = [xyz, offsets]
     s = ffi.new("ht_back_faces_input *")
     s.n_polygons = n
     s.n_vertices = xyz.shape[0]
@@ -733,8 +727,80 @@ def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspe
     s.thickness = float(thickness)
     s.perspective = int(bool(perspective))
     s.threads = int(threads)
+    return s, keep_alive
+
+
+def _back_faces_scratch(n: int, n_vertices: int, threads: int) -> tuple:
+    size = lib.ht_back_faces_scratch_size(n, n_vertices, threads)
+    if size == 0:
+        raise ValueError(f"{n} polygons or {n_vertices} vertices out of the kernel's range")
+    return scratch_bytes(size), size
+
+
+def hidden_back_faces(xyz: np.ndarray, offsets: np.ndarray, eye, forward, perspective: bool,
+                      near: float, opaque: Optional[np.ndarray] = None,
+                      thickness: float = 1e-4, threads: int = 1,
+                      surfaces: Optional[ClosedSurfaces] = None) -> np.ndarray:
+    """Bool (n,): the back faces of closed surfaces the eye is outside (csrc/closed.c).
+
+    xyz (m, 3) and offsets (n+1,) are world polygons; the view looks from
+    ``eye`` along the unit vector ``forward`` and sees depths above ``near``;
+    ``opaque`` (bool (n,)) marks the polygons that hide what is behind them
+    (all, when None); a surface thinner (volume over area) than ``thickness``
+    of its box's diagonal is left whole.  See halftone.closed_surfaces for
+    the conditions.  ``threads`` (1 to 64) share the faces; the answer is the
+    same on any number.  ``surfaces``: closed_surfaces() of the same
+    polygons and ``opaque``, found before (they depend on no view); then
+    only the view's part is done.
+    """
+    s, keep_alive = _back_faces_input(xyz, offsets, eye, forward, perspective, near, opaque, thickness, threads)
+    n = s.n_polygons
+    hidden = np.zeros(n, dtype=np.uint8)
+    if n < 1:
+        return hidden.view(np.bool_)
     count = ffi.new("int64_t *")
-    status = lib.ht_hidden_back_faces(s, ffi.from_buffer(scratch), size,
-                                      ffi.from_buffer("uint8_t[]", hidden), count)
-    _check("ht_hidden_back_faces", status)
-    return hidden.view(np.bool_)  # (0 or 1 each)
+    if surfaces is None:
+        scratch, size = _back_faces_scratch(n, s.n_vertices, threads)
+        status = lib.ht_hidden_back_faces(s, ffi.from_buffer(scratch), size,
+                                          ffi.from_buffer("uint8_t[]", hidden), count)
+        _check("ht_hidden_back_faces", status)
+        return hidden.view(np.bool_)  # (0 or 1 each)
+    surface_of = _as_c(surfaces.surface_of, np.int32, (), "surface_of")
+    normals = _as_c(surfaces.normals, np.float64, (3,), "normals")
+    table = _as_c(surfaces.surfaces, np.float64, (9,), "surfaces")
+    if surface_of.shape != (n,) or normals.shape != (n, 3) or len(table) > n:
+        raise ValueError(f"surfaces: not those of these {n} polygons")
+    cs = ffi.new("ht_closed_surfaces *")
+    cs.surface_of = ffi.from_buffer("int32_t[]", surface_of)
+    cs.normals = ffi.from_buffer("double[]", normals)
+    cs.surfaces = ffi.from_buffer("ht_closed_surface[]", table) if len(table) else ffi.NULL
+    cs.n_surfaces = len(table)
+    size = lib.ht_back_faces_view_scratch_size(len(table), threads)
+    scratch = scratch_bytes(size)
+    status = lib.ht_back_faces_in_view(s, cs, ffi.from_buffer(scratch), size,
+                                       ffi.from_buffer("uint8_t[]", hidden), count)
+    if status == lib.HT_ERR_ARGUMENT:
+        raise ValueError("surfaces: a face's surface number out of range")
+    _check("ht_back_faces_in_view", status)
+    return hidden.view(np.bool_)
+
+
+def closed_surfaces(xyz: np.ndarray, offsets: np.ndarray, opaque: Optional[np.ndarray] = None,
+                    threads: int = 1) -> ClosedSurfaces:
+    """The closed, opaque surfaces of world polygons (xyz, offsets), which
+    no view changes (csrc/closed.c), for hidden_back_faces(surfaces=...)."""
+    s, keep_alive = _back_faces_input(xyz, offsets, opaque=opaque, threads=threads)
+    n = s.n_polygons
+    surface_of = np.empty(n, dtype=np.int32)
+    normals = np.empty((n, 3))
+    table = np.empty((n, 9))
+    if n < 1:
+        return ClosedSurfaces(surface_of, normals, table)
+    scratch, size = _back_faces_scratch(n, s.n_vertices, threads)
+    out = ffi.new("ht_closed_surfaces *")
+    out.surface_of = ffi.from_buffer("int32_t[]", surface_of)
+    out.normals = ffi.from_buffer("double[]", normals)
+    out.surfaces = ffi.from_buffer("ht_closed_surface[]", table)
+    status = lib.ht_find_closed_surfaces(s, ffi.from_buffer(scratch), size, out)
+    _check("ht_find_closed_surfaces", status)
+    return ClosedSurfaces(surface_of, normals, table[: out.n_surfaces].copy())

@@ -19,7 +19,7 @@ from halftone.display_file import DisplayFile
 from halftone.limits import Limits, current_limits
 from halftone.scene import Scene
 from halftone.antialias import composite, fragment_pixels
-from halftone.closed_surfaces import hidden_back_faces
+from halftone.closed_surfaces import hidden_back_faces, scene_closed_surfaces
 from halftone.shading import opaque_polygons, point_values, polygon_values, shade, translucent_polygons
 
 #: The decision procedure used unless asked otherwise: the one that wins the
@@ -207,8 +207,10 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     hidden = None
     geometry_on = geometry_threads(scene.n_polygons, options)
     if options.cull:
-        hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque_polygons(scene, options.mode),
-                                   limits=limits, threads=geometry_on)
+        opaque = opaque_polygons(scene, options.mode)
+        hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque, limits=limits,
+                                   threads=geometry_on,
+                                   surfaces=scene_closed_surfaces(scene, opaque, threads=geometry_on))
     screen = project_polygons(scene.vertices, scene.offsets, view, hidden, threads=geometry_on)
     times["geometry"] = time.perf_counter() - t
 
