@@ -45,6 +45,10 @@ Times are the best of ``--repeat`` whole pictures, or of more until the
 runs took ``--min-time`` seconds (short renders: the best of nine runs of a
 millisecond is mostly the machine's noise), fewer once they took
 ``--budget`` seconds; every renderer alike; a scene's parse is not timed.
+A scene keeps what no view changes (its closed surfaces) from its first
+render, as the peers' arrays are made before their timed part, so the
+repeats are of a scene rendered before; ``first_time_s`` is one render of
+the same scene as new, for what a first render costs.
 
 **Metrics** against the reference, over all pixels: RMS and maximum absolute
 error, overall and per channel, and the fraction of pixels with a channel
@@ -68,6 +72,7 @@ scene, one line per renderer).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import multiprocessing
 import os
@@ -90,7 +95,7 @@ COLUMNS = [
     "scene", "polygons", "width", "height", "renderer", "setting", "status",
     "time_s", "runs", "kernel_s", "shade_s",
     "rms", "rms_r", "rms_g", "rms_b", "max_abs", "max_r", "max_g", "max_b",
-    "frac_over_1_255", "aa_pixels", "fragments", "aa_exact_fallbacks", "note",
+    "frac_over_1_255", "aa_pixels", "fragments", "aa_exact_fallbacks", "first_time_s", "note",
 ]
 SCALE_COLUMNS = [
     "scene", "setting", "size_a", "size_b", "area_ratio",
@@ -107,11 +112,17 @@ def _aa_value(text):
     return "exact" if str(text) == "exact" else int(text)
 
 
-def _worker_main(conn, scene_dict):       # pragma: no cover (subprocess)
+def _worker_main(conn):       # pragma: no cover (subprocess)
     from .render import RenderOptions, render
     from .scene import parse_scene
     bc.as_the_command_line_runs()  # a spawned process: nothing of its parent's is set
     try:
+        # The scene comes down the pipe, not as the process's arguments,
+        # which the process would keep: mesh_100k's dict is a million
+        # objects, and the collection before each timed render would walk
+        # them all (its caches then cold, the render took 11.3 ms against
+        # 8.3 here, where the command line, which drops the JSON, is).
+        scene_dict = conn.recv()
         scene = parse_scene(scene_dict, source="<bench aa>")
         del scene_dict
         render(scene, RenderOptions(width=32, height=32, mode="flat"))
@@ -133,9 +144,13 @@ def _worker_main(conn, scene_dict):       # pragma: no cover (subprocess)
             res, best, runs = bc.repeat_best(
                 lambda: render(scene, opts), repeat, budget,
                 bc.render_measures, min_time)
+            # The repeats render a scene rendered before, which keeps what no
+            # view changes (its closed surfaces): one render more of the
+            # scene as new (a copy keeps nothing), for what a first costs.
+            _, first = bc.timed(lambda: render(dataclasses.replace(scene), opts))
             st = res.stats
             conn.send(("ok", {
-                "best": best, "runs": runs, "image": res.image,
+                "best": best, "runs": runs, "image": res.image, "first": first,
                 "aa_pixels": st.get("aa_pixels"),
                 "aa_exact_fallbacks": st.get("aa_exact_fallbacks"),
                 "fragments": st.get("display_file", {}).get("fragments"),
@@ -158,11 +173,11 @@ class HalftoneWorker:
 
     def _start(self):
         parent, child = self.ctx.Pipe()
-        self.proc = self.ctx.Process(target=_worker_main,
-                                     args=(child, self.scene), daemon=True)
+        self.proc = self.ctx.Process(target=_worker_main, args=(child,), daemon=True)
         self.proc.start()
         child.close()
         self.conn = parent
+        parent.send(self.scene)
         if not self._wait(self.start_timeout):
             self._kill()
             raise RuntimeError("halftone worker did not start")
@@ -296,23 +311,33 @@ def bench_scene(name: str, width: int, height: int, args, peers,
                          shade_s=best.get("shade"),
                          aa_pixels=got["aa_pixels"],
                          fragments=got["fragments"],
-                         aa_exact_fallbacks=got["aa_exact_fallbacks"])
+                         aa_exact_fallbacks=got["aa_exact_fallbacks"],
+                         first_time_s=got["first"])
                 r.update(error_metrics(got["image"], ref))
     finally:
         worker.close()
 
+    # Each peer's arrays are made (untimed) before any is timed, and the
+    # scene's dict dropped then, as halftone's worker drops it once parsed:
+    # the collection before each timed run would walk its million objects.
+    states, failed = {}, {}
     for p in peers:
-        state = None
+        if any(not p.setting_skip(s) for s in p.settings):
+            try:
+                states[p.name] = p.prepare(d, colors)
+            except Exception as e:
+                failed[p.name] = f"failed: {type(e).__name__}: {e}"[:300]
+    worker = d = None
+    for p in peers:
+        state = states.get(p.name)
         for s in p.settings:
             r = row(p.name, s)
-            why = p.setting_skip(s)
+            why = p.setting_skip(s) or failed.get(p.name)
             if why:
                 r.update(status="skipped", note=why)
                 continue
             bc.progress(f"aa {name}: {p.name} {s}")
             try:
-                if state is None:
-                    state = p.prepare(d, colors)
                 if hasattr(p, "warm"):
                     p.warm(state, s)
                 img, best, runs = bc.repeat_best(
@@ -550,18 +575,18 @@ def _lv(v, spec=".3f"):
 
 
 def results_table(rows: List[dict]) -> str:
-    head = ["scene", "renderer", "setting", "time ms", "runs", "rms",
+    head = ["scene", "renderer", "setting", "time ms", "first ms", "runs", "rms",
             "rms r/g/b", "max", "frac>1/255", "aa_pixels", "fallbacks",
             "status"]
     body = []
     for r in rows:
         if r["status"] != "ok":
             body.append([r["scene"], r["renderer"], r["setting"]]
-                        + ["-"] * 8 + [f"{r['status']}: {r['note']}"])
+                        + ["-"] * 9 + [f"{r['status']}: {r['note']}"])
             continue
         body.append([
             r["scene"], r["renderer"], r["setting"], bc.fmt_ms(r["time_s"]),
-            str(r["runs"]), _lv(r["rms"]),
+            bc.fmt_ms(r.get("first_time_s")), str(r["runs"]), _lv(r["rms"]),
             "/".join(_lv(r[k], ".2f") for k in ("rms_r", "rms_g", "rms_b")),
             _lv(r["max_abs"], ".1f"), bc.fmt(r["frac_over_1_255"], ".4f"),
             bc.fmt(r["aa_pixels"]), bc.fmt(r["aa_exact_fallbacks"]), "ok"])

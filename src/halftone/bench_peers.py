@@ -102,16 +102,13 @@ class ZBufferPeer(Peer):
     settings = list(FACTORS)
 
     def prepare(self, scene, colors):
-        return {"scene": scene, "colors": colors, "zs": {}}
+        """The prepared arrays of every sample resolution, so that the
+        scene's dict need not be kept (the bench drops it before timing)."""
+        return {"colors": colors,
+                "zs": {k: zbuffer.prepare(zbuffer.scaled(scene, k)) for k in self.FACTORS.values()}}
 
     def _zs(self, state, k):
-        if k not in state["zs"]:
-            state["zs"][k] = zbuffer.prepare(zbuffer.scaled(state["scene"], k))
         return state["zs"][k]
-
-    def warm(self, state, setting):
-        """Untimed: the prepared arrays of the setting's sample resolution."""
-        self._zs(state, self.FACTORS[setting])
 
     def render(self, state, setting):
         k = self.FACTORS[setting]
