@@ -204,3 +204,22 @@ def test_a_scene_rendered_at_two_sizes_keeps_a_view_for_each():
         assert (view.width, view.height, view.ax, view.ay, view.bx, view.by) == (
             expected.width, expected.height, expected.ax, expected.ay, expected.bx, expected.by)
         assert got.ids.shape == size[::-1]
+
+
+def test_a_rendered_scene_pickles_without_what_it_kept_and_renders_the_same():
+    import pickle
+
+    from halftone.render import RenderOptions, render
+
+    cube = [[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 0, 1], [0, 1, 1], [1, 1, 1], [1, 0, 1]],
+            [[0, 0, 0], [0, 0, 1], [1, 0, 1], [1, 0, 0]], [[0, 1, 0], [1, 1, 0], [1, 1, 1], [0, 1, 1]],
+            [[0, 0, 0], [0, 1, 0], [0, 1, 1], [0, 0, 1]], [[1, 0, 0], [1, 0, 1], [1, 1, 1], [1, 1, 0]]]
+    s = parse_scene({"polygons": [{"vertices": v} for v in cube],
+                     "camera": {"eye": [2.5, 3.0, 4.0], "target": [0.5, 0.5, 0.5]}})
+    first = render(s, RenderOptions(width=40, height=30))
+    assert s.derived  # (its view and surfaces kept)
+    copy = pickle.loads(pickle.dumps(s))
+    assert "derived" not in copy.__dict__ and np.array_equal(copy.vertices, s.vertices)
+    again = render(copy, RenderOptions(width=40, height=30))
+    assert np.array_equal(again.ids, first.ids) and np.array_equal(again.image, first.image)
+    assert again.stats["polygons_culled"] == first.stats["polygons_culled"]

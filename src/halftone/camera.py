@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Optional
 
 import numpy as np
@@ -44,6 +45,16 @@ class View:
     bx: float
     ay: float
     by: float
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("kernel_struct", None)  # (a kernel struct: made again)
+        return state
+
+    @cached_property
+    def kernel_struct(self):
+        """Its ht_view (kernel.view_struct), made once: a View is immutable."""
+        return kernel.view_struct(self)
 
     def to_view(self, points: np.ndarray) -> np.ndarray:
         """World points (n, 3) to view coordinates (xv, yv, zv)."""

@@ -595,6 +595,20 @@ class Projection(NamedTuple):
     culled_hidden: int        # marked in ``hidden``
 
 
+def view_struct(view):
+    """The ht_view of a camera.View (or anything with its fields), checked."""
+    eye, basis = [float(c) for c in view.eye], [float(c) for c in np.ravel(view.basis)]
+    scalars = [float(view.near), float(view.ax), float(view.bx), float(view.ay), float(view.by)]
+    if not all(math.isfinite(c) for c in eye + basis + scalars):
+        raise ValueError("the view's eye, axes and scales must be finite")
+    v = ffi.new("ht_view *")
+    v.eye, v.basis = eye, basis
+    v.near, v.ax, v.bx, v.ay, v.by = scalars
+    v.width, v.height = view.width, view.height
+    v.perspective = int(bool(view.perspective))
+    return v
+
+
 def project(points: np.ndarray, offsets: np.ndarray, view,
             hidden: Optional[np.ndarray] = None, threads: int = 1) -> Projection:
     """World polygons (points (m, 3), offsets (n+1,)) to screen polygons (csrc/project.c).
@@ -612,19 +626,11 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
         raise ValueError("offsets: expected at least one value (0 for no polygons)")
     if offsets[-1] != points.shape[0]:
         raise ValueError(f"offsets end at {offsets[-1]}, but there are {points.shape[0]} points")
-    eye, basis = [float(c) for c in view.eye], [float(c) for c in np.ravel(view.basis)]
-    scalars = [float(view.near), float(view.ax), float(view.bx), float(view.ay), float(view.by)]
-    if not all(math.isfinite(c) for c in eye + basis + scalars):
-        raise ValueError("the view's eye, axes and scales must be finite")
+    v = getattr(view, "kernel_struct", None) or view_struct(view)
     size = lib.ht_project_scratch_size(ffi.from_buffer("int64_t[]", offsets), n, points.shape[0], threads)
     if n and size == 0:
         raise ValueError("offsets must start at 0 and give every polygon 3 points or more")
     scratch = scratch_bytes(size)
-    v = ffi.new("ht_view *")
-    v.eye, v.basis = eye, basis
-    v.near, v.ax, v.bx, v.ay, v.by = scalars
-    v.width, v.height = view.width, view.height
-    v.perspective = int(bool(view.perspective))
     flags = ffi.NULL
     if hidden is not None:
         hidden = np.ascontiguousarray(hidden, dtype=np.bool_)

@@ -208,9 +208,10 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     geometry_on = geometry_threads(scene.n_polygons, options)
     if options.cull:
         opaque = opaque_polygons(scene, options.mode)
-        hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque, limits=limits,
-                                   threads=geometry_on,
-                                   surfaces=scene_closed_surfaces(scene, opaque, threads=geometry_on))
+        surfaces = scene_closed_surfaces(scene, opaque, threads=geometry_on)
+        if len(surfaces.surfaces):  # (a scene with no closed surface has nothing to ask of the view)
+            hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque, limits=limits,
+                                       threads=geometry_on, surfaces=surfaces)
     screen = project_polygons(scene.vertices, scene.offsets, view, hidden, threads=geometry_on)
     times["geometry"] = time.perf_counter() - t
 

@@ -106,6 +106,13 @@ class Scene:
     def n_polygons(self) -> int:
         return len(self.offsets) - 1
 
+    def __getstate__(self) -> dict:
+        """For pickle: the fields, and not ``derived`` (kernel structs among
+        it; a copy finds it again)."""
+        state = dict(self.__dict__)
+        state.pop("derived", None)
+        return state
+
     @cached_property
     def derived(self) -> dict:
         """What other modules work out from the scene once and keep here, each
