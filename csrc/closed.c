@@ -57,7 +57,7 @@ typedef struct deferred_edge {
 static size_t pow2_at_least(size_t n)
 {
     size_t p = 16;
-    while (p < n) p <<= 1;
+    while (p < n && p <= SIZE_MAX / 2) p <<= 1;  /* (counts in range never come near) */
     return p;
 }
 
@@ -543,7 +543,7 @@ typedef struct face_pass {
 
 /* Faces f_begin .. f_end - 1 of candidate surfaces: the box of its
  * vertices, its volume terms and area, and its normal from its first
- * vertex (which way it looks is the view's: back_faces_run). */
+ * vertex (which way it looks is the view's: view_pass_run). */
 static void *face_pass_run(void *arg)
 {
     face_pass *fp = arg;
@@ -621,14 +621,19 @@ size_t ht_back_faces_scratch_size(int64_t n_polygons, int64_t n_vertices, int32_
     return answer_bytes((size_t)n_polygons, threads) + closed_scratch_size((size_t)n_polygons, (size_t)n_vertices, threads);
 }
 
-/* The input's numbers in range (HT_ERR_ARGUMENT), and then, once the
- * scratch is known to be enough (needed: its bytes), its offsets. */
+/* The input's numbers in range, before any size is worked out from them. */
+static int input_in_range(const ht_back_faces_input *in)
+{
+    if (!in || !in->xyz || !in->offsets) return 0;
+    if (in->threads < 0 || in->threads > HT_MAX_THREADS) return 0;
+    return ht_back_faces_scratch_size(in->n_polygons, in->n_vertices, in->threads < 1 ? 1 : in->threads) != 0;
+}
+
+/* The input in range (HT_ERR_ARGUMENT), and then, once the scratch is
+ * known to be enough (needed: its bytes), its offsets. */
 static int check_input(const ht_back_faces_input *in, size_t scratch_size, size_t needed)
 {
-    if (!in || !in->xyz || !in->offsets) return HT_ERR_ARGUMENT;
-    if (in->threads < 0 || in->threads > HT_MAX_THREADS) return HT_ERR_ARGUMENT;
-    if (ht_back_faces_scratch_size(in->n_polygons, in->n_vertices, in->threads < 1 ? 1 : in->threads) == 0)
-        return HT_ERR_ARGUMENT;
+    if (!input_in_range(in)) return HT_ERR_ARGUMENT;
     if (scratch_size < needed) return HT_ERR_SCRATCH;
     const int64_t n = in->n_polygons;
     if (in->offsets[0] != 0 || in->offsets[n] != in->n_vertices) return HT_ERR_OFFSETS;
@@ -641,7 +646,7 @@ static int check_input(const ht_back_faces_input *in, size_t scratch_size, size_
 int ht_find_closed_surfaces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
                             ht_closed_surfaces *out)
 {
-    if (!in || !out) return HT_ERR_ARGUMENT;
+    if (!out || !input_in_range(in)) return HT_ERR_ARGUMENT;
     const int checked = check_input(in, scratch ? scratch_size : 0,
                                     closed_scratch_size((size_t)in->n_polygons, (size_t)in->n_vertices,
                                                         closed_threads(in->threads)));
@@ -912,7 +917,8 @@ static int box_in_front(const ht_back_faces_input *in, const double *lo, const d
 int ht_back_faces_in_view(const ht_back_faces_input *in, const ht_closed_surfaces *cs,
                           void *scratch, size_t scratch_size, uint8_t *hidden, int64_t *n_hidden)
 {
-    if (!in || !cs || !hidden || !n_hidden || cs->n_surfaces < 0 || cs->n_surfaces > in->n_polygons)
+    if (!input_in_range(in) || !cs || !hidden || !n_hidden || cs->n_surfaces < 0
+        || cs->n_surfaces > in->n_polygons)
         return HT_ERR_ARGUMENT;
     const int32_t m = cs->n_surfaces, threads = closed_threads(in->threads);
     const int checked = check_input(in, scratch ? scratch_size : 0, ht_back_faces_view_scratch_size(m, threads));
@@ -983,7 +989,7 @@ int ht_back_faces_in_view(const ht_back_faces_input *in, const ht_closed_surface
 int ht_hidden_back_faces(const ht_back_faces_input *in, void *scratch, size_t scratch_size,
                          uint8_t *hidden, int64_t *n_hidden)
 {
-    if (!in || !hidden || !n_hidden) return HT_ERR_ARGUMENT;
+    if (!hidden || !n_hidden || !input_in_range(in)) return HT_ERR_ARGUMENT;
     const int checked = check_input(in, scratch ? scratch_size : 0,
                                     ht_back_faces_scratch_size(in->n_polygons, in->n_vertices,
                                                                in->threads < 1 ? 1 : in->threads));

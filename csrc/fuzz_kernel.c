@@ -501,7 +501,19 @@ static void check_back_faces(const ht_back_faces_input *given, int32_t threads)
     ht_back_faces_input in = *given;
     in.threads = threads;
     const size_t size = ht_back_faces_scratch_size(in.n_polygons, in.n_vertices, threads);
-    if (size == 0) return;
+    if (size == 0) {  /* counts out of range: every entry refuses them, at once */
+        uint8_t scratch[64], hidden[8];
+        int32_t surface_of[8];
+        double normals[24];
+        ht_closed_surface surfaces[8];
+        ht_closed_surfaces cs = {surface_of, normals, surfaces, 0};
+        int64_t count;
+        if (ht_hidden_back_faces(&in, scratch, sizeof scratch, hidden, &count) != HT_ERR_ARGUMENT
+            || ht_find_closed_surfaces(&in, scratch, sizeof scratch, &cs) != HT_ERR_ARGUMENT
+            || ht_back_faces_in_view(&in, &cs, scratch, sizeof scratch, hidden, &count) != HT_ERR_ARGUMENT)
+            fail("back faces: counts out of range not refused");
+        return;
+    }
     void *scratch = xmalloc(size);
     uint8_t *hidden = xmalloc((size_t)in.n_polygons + 1);
     int64_t count = -1;
@@ -593,6 +605,12 @@ static void back_faces(reader *r, const double *xy, const int64_t *offsets, int6
     in.offsets = offsets;
     const int32_t threads = 1 + (int32_t)(take(r, 1) % 4);  /* the faces shared among 1 to 4 */
     check_back_faces(&in, threads);
+    if (take(r, 1) % 16 == 0) {  /* counts no array could hold */
+        ht_back_faces_input huge = in;
+        huge.n_vertices = take(r, 1) % 2 ? INT64_MAX : (int64_t)INT32_MAX + 1;
+        huge.n_polygons = take(r, 1) % 2 ? n : INT64_MAX / 2;
+        check_back_faces(&huge, 1);
+    }
     free(xyz);
 
     /* Tetrahedra: four points each from the input, faces outward or flipped */

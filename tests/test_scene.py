@@ -223,3 +223,30 @@ def test_a_rendered_scene_pickles_without_what_it_kept_and_renders_the_same():
     again = render(copy, RenderOptions(width=40, height=30))
     assert np.array_equal(again.ids, first.ids) and np.array_equal(again.image, first.image)
     assert again.stats["polygons_culled"] == first.stats["polygons_culled"]
+
+
+def test_a_scene_over_arrays_of_its_callers_makes_them_read_only_too():
+    from halftone.scene import Scene
+
+    s = parse_scene({"polygons": [TRI]})
+    base = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    over_base = Scene(**{**s.__dict__, "colors": base[:1]})  # a view of the caller's array
+    with pytest.raises(ValueError, match="read-only"):
+        base[0, 0] = 0.5  # (else is_gray, kept, would go stale)
+    raw = bytearray(np.array([[0.0, 0.0, 1.0]]).tobytes())
+    over_bytes = Scene(**{**s.__dict__, "colors": np.frombuffer(raw).reshape(1, 3)})
+    raw[:8] = np.float64(0.5).tobytes()  # memory numpy cannot lock: the scene took a copy
+    assert over_bytes.colors.tolist() == [[0.0, 0.0, 1.0]] and not over_bytes.colors.flags.writeable
+    assert over_base.is_gray is False
+
+
+def test_an_unpickled_scene_is_read_only_and_works_its_values_out_again():
+    import pickle
+
+    s = parse_scene({"polygons": [TRI], "lights": [{"position": [0, 0, 3], "color": [1, 0.5, 0.5]}]})
+    assert s.is_gray is False and s.translucent is None
+    copy = pickle.loads(pickle.dumps(s))
+    assert not {"derived", "is_gray", "translucent"} & set(copy.__dict__)
+    for a in (copy.vertices, copy.colors, copy.camera.eye, copy.lights[0].color):
+        assert not a.flags.writeable
+    assert copy.is_gray is False

@@ -255,6 +255,9 @@ def test_a_table_picture_refuses_ids_outside_the_table():
     for bad in (2, -2, 2**31 - 1):
         with pytest.raises(ValueError, match="out of -1 .. 1"):
             kernel.shade_table(table, np.array([0, bad, 1], dtype=np.int32))
+    with pytest.raises(ValueError, match="out of -1 .. 1"):  # not wrapped round by the cast to int32
+        kernel.shade_table(table, np.array([0, 2**32 + 1], dtype=np.int64))
+    assert kernel.shade_table(table, np.array([1, -1], dtype=np.int64)).tolist() == [[0, 0, 0]] * 2
     with pytest.raises(ValueError, match="table"):
         kernel.shade_table(np.zeros((3, 5)), np.zeros(2, dtype=np.int32))
     assert kernel.shade_table(table, np.zeros(0, dtype=np.int32)).shape == (0, 3)

@@ -33,6 +33,7 @@ so the same pixel shows the same point of the view plane in all of them.
 from __future__ import annotations
 
 import abc
+import dataclasses
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -102,10 +103,13 @@ class ZBufferPeer(Peer):
     settings = list(FACTORS)
 
     def prepare(self, scene, colors):
-        """The prepared arrays of every sample resolution, so that the
-        scene's dict need not be kept (the bench drops it before timing)."""
+        """The prepared arrays, for every sample resolution (the same
+        triangles; only the picture's size differs), so that the scene's
+        dict need not be kept (the bench drops it before timing)."""
+        zs = zbuffer.prepare(scene)
         return {"colors": colors,
-                "zs": {k: zbuffer.prepare(zbuffer.scaled(scene, k)) for k in self.FACTORS.values()}}
+                "zs": {k: dataclasses.replace(zs, width=zs.width * k, height=zs.height * k)
+                       for k in self.FACTORS.values()}}
 
     def _zs(self, state, k):
         return state["zs"][k]

@@ -72,18 +72,6 @@ def closed_surfaces(vertices: np.ndarray, offsets: np.ndarray, opaque: Optional[
     return kernel.closed_surfaces(vertices, offsets, opaque, threads=threads)
 
 
-def scene_closed_surfaces(scene, opaque: Optional[np.ndarray], threads: int = 1) -> kernel.ClosedSurfaces:
-    """closed_surfaces() of a scene's polygons, found once a scene and kept
-    on it (its arrays are read-only): a scene rendered again, from another
-    view or at another size, only finds which faces look away.  ``opaque``
-    is opaque_polygons(scene, mode), one of two masks a scene has."""
-    key = ("closed_surfaces", opaque is None)
-    found = scene.derived.get(key)
-    if found is None:
-        found = scene.derived[key] = closed_surfaces(scene.vertices, scene.offsets, opaque, threads=threads)
-    return found
-
-
 def flat_thickness(limits: Optional[Limits] = None) -> float:
     """The mean thickness, over a surface's size, under which it is flat."""
     return FLAT_THICKNESS_PER_PLANARITY * (limits or current_limits()).planarity

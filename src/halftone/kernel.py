@@ -551,7 +551,11 @@ def shade_table(table: np.ndarray, ids: np.ndarray) -> np.ndarray:
     table = _as_c(table, np.float64, table.shape[1:], "table")
     if table.ndim != 2 or not 1 <= table.shape[1] <= 4 or not len(table):
         raise ValueError(f"table: expected shape (rows, 1 to 4), got {table.shape}")
-    ids = _as_c(np.ravel(ids), np.int32, (), "ids")
+    ids = np.ravel(ids)
+    if ids.dtype != np.int32 and len(ids) and ids.dtype.kind in "iu" and not np.can_cast(ids.dtype, np.int32):
+        if ids.min() < -1 or ids.max() > len(table) - 2:  # (before the cast would wrap them)
+            raise ValueError(f"shade_table: an id out of -1 .. {len(table) - 2}")
+    ids = _as_c(ids, np.int32, (), "ids")
     out = np.empty((len(ids), table.shape[1]))
     status = lib.ht_shade_table(ffi.from_buffer("double[]", table), len(table), table.shape[1],
                                 ffi.from_buffer("int32_t[]", ids), len(ids), ffi.from_buffer("double[]", out))

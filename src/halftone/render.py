@@ -19,7 +19,7 @@ from halftone.display_file import DisplayFile
 from halftone.limits import Limits, current_limits
 from halftone.scene import Scene
 from halftone.antialias import composite, fragment_pixels
-from halftone.closed_surfaces import hidden_back_faces, scene_closed_surfaces
+from halftone.closed_surfaces import closed_surfaces, hidden_back_faces
 from halftone.shading import opaque_polygons, point_values, polygon_values, shade, translucent_polygons
 
 #: The decision procedure used unless asked otherwise: the one that wins the
@@ -194,6 +194,22 @@ def image_size(scene: Scene, options: RenderOptions, limits: Optional[Limits] = 
     return width, height
 
 
+def _scene_closed_surfaces(scene: Scene, opaque: Optional[np.ndarray], threads: int):
+    """closed_surfaces() of a scene's polygons, found once a scene and kept
+    on it (its arrays are read-only): a scene rendered again, at any size,
+    only finds which faces look away.  ``opaque`` must be
+    opaque_polygons(scene, mode): None, or the one mask ~scene.translucent
+    (the key tells the two apart)."""
+    key = ("closed_surfaces", opaque is None)
+    found = scene.derived.get(key)
+    if found is None:
+        found = closed_surfaces(scene.vertices, scene.offsets, opaque, threads=threads)
+        for a in found:
+            a.flags.writeable = False  # (shared by every render of the scene)
+        scene.derived[key] = found
+    return found
+
+
 def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResult:
     options = options or RenderOptions()
     limits = current_limits()  # (the environment read once: a few microseconds a time)
@@ -208,7 +224,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
     geometry_on = geometry_threads(scene.n_polygons, options)
     if options.cull:
         opaque = opaque_polygons(scene, options.mode)
-        surfaces = scene_closed_surfaces(scene, opaque, threads=geometry_on)
+        surfaces = _scene_closed_surfaces(scene, opaque, threads=geometry_on)
         if len(surfaces.surfaces):  # (a scene with no closed surface has nothing to ask of the view)
             hidden = hidden_back_faces(scene.vertices, scene.offsets, view, opaque, limits=limits,
                                        threads=geometry_on, surfaces=surfaces)

@@ -47,6 +47,26 @@ _LIGHT_KEYS = {"position", "direction", "color", "intensity"}
 _POLYGON_KEYS = {"vertices", "color", "material"} | PAPER_FORM_KEYS
 
 
+def freeze_arrays(obj, names) -> None:
+    """Make the arrays obj.<names> read-only (a frozen dataclass's fields),
+    and every array each is a view of: what is worked out from them once
+    (a scene's ``derived``, is_gray) then stays true of them.  An array over
+    memory something else may still write (a bytearray, say) is replaced by
+    a read-only copy."""
+    for name in names:
+        a = getattr(obj, name)
+        if not isinstance(a, np.ndarray):
+            continue
+        base = a
+        while isinstance(base, np.ndarray):
+            base.flags.writeable = False
+            base = base.base
+        if base is not None and not memoryview(base).readonly:
+            copy = a.copy()
+            copy.flags.writeable = False
+            object.__setattr__(obj, name, copy)
+
+
 @dataclass(frozen=True)
 class Camera:
     eye: np.ndarray
@@ -58,9 +78,7 @@ class Camera:
     near: float = 0.001
 
     def __post_init__(self):
-        for a in (self.eye, self.target, self.up):
-            if isinstance(a, np.ndarray):
-                a.flags.writeable = False
+        freeze_arrays(self, ("eye", "target", "up"))
 
 
 @dataclass(frozen=True)
@@ -71,6 +89,9 @@ class Light:
     direction: Optional[np.ndarray]
     color: np.ndarray
     intensity: float = 1.0
+
+    def __post_init__(self):
+        freeze_arrays(self, ("position", "direction", "color"))
 
 
 @dataclass(frozen=True)
@@ -95,23 +116,37 @@ class Scene:
     bit_depth: int = 8
     overlay: tuple = ()                     # lines and text drawn over the picture (overlay.py)
 
+    #: What a scene works out from its arrays once, and keeps (not pickled).
+    _KEPT = ("derived", "is_gray", "_material_of_all", "translucent")
+
     def __post_init__(self):
+        self._freeze()
+
+    def _freeze(self) -> None:
         # Read-only, so that what is worked out from the arrays once (is_gray,
         # the material table, ``derived``) stays true of them.
-        for a in (self.background, self.vertices, self.offsets, self.colors, self.materials):
-            if isinstance(a, np.ndarray):
-                a.flags.writeable = False
+        freeze_arrays(self, ("background", "vertices", "offsets", "colors", "materials"))
+        freeze_arrays(self.camera, ("eye", "target", "up"))
+        for light in self.lights:
+            freeze_arrays(light, ("position", "direction", "color"))
+        if self.material_table is not None:
+            freeze_arrays(self.material_table, ("index",))
 
     @property
     def n_polygons(self) -> int:
         return len(self.offsets) - 1
 
     def __getstate__(self) -> dict:
-        """For pickle: the fields, and not ``derived`` (kernel structs among
-        it; a copy finds it again)."""
+        """For pickle: the fields, and not what was worked out from them
+        (kernel structs among it; a copy finds it again)."""
         state = dict(self.__dict__)
-        state.pop("derived", None)
+        for name in self._KEPT:
+            state.pop(name, None)
         return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._freeze()  # (unpickled arrays are writable)
 
     @cached_property
     def derived(self) -> dict:
