@@ -972,6 +972,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
 
     back_faces(&r, xy, offsets, n, nv, side, hostile);
+    {  /* the outline's length: refused or a sum of lengths (NaN from NaN points) */
+        double length = -1;
+        const int status = ht_outline_length(xy, nv, offsets, n, options.width, options.height, &length);
+        if (status != HT_OK && status != HT_ERR_ARGUMENT) fail("ht_outline_length: unexpected status");
+        if (status == HT_OK && !(length >= 0 || isnan(length))) fail("ht_outline_length: a negative length");
+    }
     project_polygons(&r, xy, offsets, n, nv, side, hostile);
     share_planes(xy, offsets, n, nv, planes, options.width, options.height);
     scan_made_up(&r);

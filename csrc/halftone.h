@@ -404,6 +404,14 @@ typedef struct ht_projection {
 size_t ht_project_scratch_size(const int64_t *offsets, int64_t n_polygons, int64_t n_vertices,
                                int32_t threads);
 
+/* The summed length, in pixels, of the edges of screen polygons (xy
+ * [n_vertices][2], offsets [n_polygons + 1] from 0 to n_vertices, each
+ * polygon closed from its last point to its first), their points held to
+ * the image [0, width] x [0, height] first (project.c); HT_ERR_ARGUMENT
+ * for offsets out of order or out of the points. */
+int ht_outline_length(const double *xy, int64_t n_vertices, const int64_t *offsets, int64_t n_polygons,
+                      int32_t width, int32_t height, double *length);
+
 /* World polygons (points [n_vertices][3], offsets as for ht_polygons) to
  * screen polygons with depth planes, leaving out those marked in hidden
  * (NULL: none), those behind the near plane, off the image or with no area,

@@ -420,3 +420,27 @@ int ht_project(const double *points, int64_t n_vertices, const int64_t *offsets,
     out->n_vertices = nv;
     return HT_OK;
 }
+
+int ht_outline_length(const double *xy, int64_t n_vertices, const int64_t *offsets, int64_t n_polygons,
+                      int32_t width, int32_t height, double *length)
+{
+    if (!offsets || !length || n_polygons < 0 || n_vertices < 0 || offsets[0] != 0
+        || offsets[n_polygons] != n_vertices || width < 1 || height < 1 || (n_vertices > 0 && !xy))
+        return HT_ERR_ARGUMENT;
+    for (int64_t k = 0; k < n_polygons; k++)
+        if (offsets[k + 1] < offsets[k]) return HT_ERR_ARGUMENT;
+    const double w = width, h = height;
+    double sum = 0;
+    for (int64_t k = 0; k < n_polygons; k++) {
+        const int64_t b = offsets[k], e = offsets[k + 1];
+        for (int64_t i = b; i < e; i++) {
+            const int64_t j = i + 1 < e ? i + 1 : b;
+            /* held to the image: what lies outside shortens to its border */
+            const double x0 = ht__fmin(ht__fmax(xy[2 * i], 0.0), w), y0 = ht__fmin(ht__fmax(xy[2 * i + 1], 0.0), h);
+            const double x1 = ht__fmin(ht__fmax(xy[2 * j], 0.0), w), y1 = ht__fmin(ht__fmax(xy[2 * j + 1], 0.0), h);
+            sum += hypot(x1 - x0, y1 - y0);
+        }
+    }
+    *length = sum;
+    return HT_OK;
+}

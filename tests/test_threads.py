@@ -193,3 +193,11 @@ def test_a_big_mesh_is_the_same_with_its_geometry_on_any_number_of_threads():
         many = render(far, RenderOptions(threads=threads))
         assert many.ids.tobytes() == one.ids.tobytes()
         assert many.stats["polygons_culled"] == one.stats["polygons_culled"]
+
+
+def test_outline_length_refuses_offsets_that_do_not_fit_the_points():
+    xy = np.array([[0, 0], [3, 0], [0, 4]], dtype=float)
+    with pytest.raises(ValueError, match="offsets"):
+        outline_length(xy, np.array([0, 4]), 20, 20)
+    with pytest.raises(ValueError, match="in order"):
+        outline_length(xy, np.array([0, 3, 2, 3]), 20, 20)

@@ -613,6 +613,23 @@ def view_struct(view):
     return v
 
 
+def outline_length(xy: np.ndarray, offsets: np.ndarray, width: int, height: int) -> float:
+    """The summed length of screen polygons' edges, each point held to the
+    image [0, width] x [0, height] first (csrc/project.c)."""
+    xy = _as_c(xy, np.float64, (2,), "xy")
+    offsets = _as_c(offsets, np.int64, (), "offsets")
+    if len(offsets) < 1 or offsets[-1] != len(xy):
+        raise ValueError(f"offsets: expected them to end at the {len(xy)} points")
+    length = ffi.new("double *")
+    status = lib.ht_outline_length(ffi.from_buffer("double[]", xy) if len(xy) else ffi.NULL, len(xy),
+                                   ffi.from_buffer("int64_t[]", offsets), len(offsets) - 1,
+                                   int(width), int(height), length)
+    if status == lib.HT_ERR_ARGUMENT:
+        raise ValueError("outline_length: offsets not from 0 and in order, or no picture")
+    _check("ht_outline_length", status)
+    return float(length[0])
+
+
 def project(points: np.ndarray, offsets: np.ndarray, view,
             hidden: Optional[np.ndarray] = None, threads: int = 1) -> Projection:
     """World polygons (points (m, 3), offsets (n+1,)) to screen polygons (csrc/project.c).

@@ -172,13 +172,10 @@ def geometry_threads(n_polygons: int, options: "RenderOptions") -> int:
 def outline_length(xy: np.ndarray, offsets: np.ndarray, width: int, height: int) -> float:
     """The summed length, in pixels, of the edges of screen polygons (xy,
     offsets) in the picture: their points held to it first, which shortens
-    what lies outside it to its border and never lengthens an edge."""
-    if not len(xy):
-        return 0.0
-    held = np.clip(xy, 0.0, (float(width), float(height)))
-    following = np.arange(1, len(xy) + 1)
-    following[offsets[1:] - 1] = offsets[:-1]  # each polygon's last point to its first
-    return float(np.hypot(*(held[following] - held).T).sum())
+    what lies outside it to its border and never lengthens an edge.  In C
+    (kernel.outline_length): in numpy its ten calls took some 50
+    microseconds of a small render, with the caches cold."""
+    return kernel.outline_length(xy, offsets, width, height)
 
 
 def image_size(scene: Scene, options: RenderOptions, limits: Optional[Limits] = None) -> tuple[int, int]:
