@@ -132,9 +132,10 @@ int ht__start_thread(pthread_t *id, void *(*run)(void *), void *arg);
 #define HT_MAX_THREADS 64
 
 /* run(args + t * arg_size) for t = 0 .. threads - 1: the first here, the
- * others each on a thread of its own, and back when all are done.  One that
- * gets no thread runs here after the first, so the work is done either
- * way, only later. */
+ * others each on a thread of its own, and back when all are done.  The
+ * threads are the kernel's, kept between calls (memory.c); a call while
+ * another has them starts threads of its own.  One that gets no thread
+ * runs here after the first, so the work is done either way, only later. */
 void ht__run_threads(int32_t threads, void *(*run)(void *), void *args, size_t arg_size);
 
 /* Anti-aliasing of one complex pixel (coverage.c). */

@@ -891,17 +891,12 @@ int ht__scanline(const ht_polygons *polygons, const ht_options *options, void *s
     if (offset > out->entries_capacity) return HT_ERR_CAPACITY;
     w.n_bands = n_bands;
     if (pthread_mutex_init(&w.lock, NULL) != 0) return HT_ERR_ARGUMENT;
-    pthread_t ids[64];
     band_worker workers[64];
-    int started = 0;
     for (int i = 0; i < threads; i++) {
         workers[i].w = &w;
         workers[i].scratch = w.scratch + (size_t)i * per;
-        if (i > 0 && ht__start_thread(&ids[i], band_thread, &workers[i]) == 0) started++;
-        else if (i > 0) break;
     }
-    band_thread(&workers[0]);
-    for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
+    ht__run_threads(threads, band_thread, workers, sizeof workers[0]);
     pthread_mutex_destroy(&w.lock);
 
     /* The bands' records in row order, as one thread writes them */

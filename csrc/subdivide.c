@@ -1425,17 +1425,13 @@ static int run_tiles(tiles *t, int32_t threads, const ht_display_file *frontier_
     }
     t->next_job = 0;
     if (pthread_mutex_init(&t->lock, NULL) != 0) return HT_ERR_ARGUMENT;
-    pthread_t ids[64];
     worker workers[64];
-    int started = 0;
     for (int i = 0; i < threads; i++) {
         workers[i].t = t;
         workers[i].scratch = t->thread_scratch + (size_t)i * t->per_thread;
-        if (i > 0 && ht__start_thread(&ids[i], work, &workers[i]) == 0) started++;
-        else if (i > 0) break;  /* fewer threads than asked: the rest still run */
     }
-    work(&workers[0]);
-    for (int i = 1; i <= started; i++) pthread_join(ids[i], NULL);
+    /* (a worker with no thread runs after the first, and finds the jobs taken) */
+    ht__run_threads(threads, work, workers, sizeof workers[0]);
     pthread_mutex_destroy(&t->lock);
 
     /* Each write lands at or before what it copies, and before everything

@@ -201,3 +201,52 @@ def test_outline_length_refuses_offsets_that_do_not_fit_the_points():
         outline_length(xy, np.array([0, 4]), 20, 20)
     with pytest.raises(ValueError, match="in order"):
         outline_length(xy, np.array([0, 3, 2, 3]), 20, 20)
+
+
+def _mesh_scene():
+    from halftone.bench_scenes import flat_colors, scene
+    return parse_scene(flat_colors(scene("mesh_1k", 96, 72)))
+
+
+def test_renders_from_several_python_threads_at_once_are_each_the_same():
+    """The kernel keeps its threads between calls and one call at a time has
+    them; the others meanwhile start threads of their own (csrc/memory.c)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scene = _mesh_scene()
+    opts = [RenderOptions(width=96, height=72, method=m, threads=t, mode="flat", aa=aa)
+            for m, t, aa in (("quad", 2, 0), ("scanline", 3, 0), ("edge", 4, 2), ("quad", 2, "exact"))]
+    alone = [render(scene, o) for o in opts]
+    with ThreadPoolExecutor(max_workers=4) as ex:
+        together = list(ex.map(lambda o: render(scene, o), opts * 6))
+    for i, got in enumerate(together):
+        want = alone[i % len(opts)]
+        assert np.array_equal(got.ids, want.ids) and np.array_equal(got.image, want.image)
+
+
+def test_a_forked_child_renders_on_threads_of_its_own():
+    """A child forked after renders on threads has none of them: it starts its own."""
+    import multiprocessing
+    import os
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork here")
+    scene = _mesh_scene()
+    opts = RenderOptions(width=96, height=72, method="quad", threads=2, mode="flat")
+    want = render(scene, opts).ids  # (the parent's threads started)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: render on two threads, say whether it matched, leave at once
+        ok = np.array_equal(render(scene, RenderOptions(width=96, height=72, method="quad", threads=3,
+                                                        mode="flat")).ids, want)
+        os.write(write, b"1" if ok else b"0")
+        os._exit(0)
+    os.close(write)
+    import select
+    ready, _, _ = select.select([read], [], [], 60.0)  # (a child waiting on its parent's threads hangs)
+    answer = os.read(read, 1) if ready else b""
+    os.close(read)
+    if not ready:
+        os.kill(pid, 9)
+    _, status = os.waitpid(pid, 0)
+    assert answer == b"1" and status == 0, "the child hung or rendered another picture"

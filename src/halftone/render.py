@@ -84,8 +84,13 @@ THREADS_MAX_POLYGONS_PER_PIXEL = 0.75
 #: 0.34 against 0.31 (the whole render 0.66-0.67 against 0.69-0.71: an
 #: outline of 3700), at 512x512 0.66 against 0.54-0.56, at 1024x1024 0.81
 #: against 0.65; slivers (66-76) 0.70 against 0.54-0.56 at 160x120 and 5.0
-#: against 3.2-3.3 at 1024x1024.
-THREADS_MIN_OUTLINE = 6000
+#: against 3.2-3.3 at 1024x1024.  With the kernel's threads kept between
+#: calls (csrc/memory.c), the whole render at 160x120, best of 400 with the
+#: caches cold, one thread against two: interpenetrating 0.58 against
+#: 0.48-0.50 ms (scan lines; 0.59-0.61 against 0.53-0.54 with the edge
+#: method), few_large 0.39-0.42 against 0.44-0.48, cubes 0.43-0.48 against
+#: 0.45-0.49: from 3000 (6000 before the pool), and then the sides decide.
+THREADS_MIN_OUTLINE = 3000
 THREADS_MIN_OUTLINE_SIDES = 24
 #: The scan takes the subdivision's threads from this many pixels, one
 #: below.  Measured, the scan alone, one thread against two: 240x240 0.11
