@@ -161,6 +161,11 @@ class ScreenPolygons:
     culled_outside: int        # wholly off the image
     culled_hidden: int = 0     # back faces of closed surfaces (closed_surfaces.py)
 
+    def scene_lookup(self) -> np.ndarray:
+        """int32 (n + 1,): each screen polygon's scene index, and -1 last, so
+        that np.take(lookup, numbers) maps kernel numbers (-1 among them)."""
+        return np.append(self.source_index.astype(np.int32), np.int32(-1))
+
 
 def project_polygons(vertices: np.ndarray, offsets: np.ndarray, view: View,
                      hidden: Optional[np.ndarray] = None, threads: int = 1) -> ScreenPolygons:

@@ -271,7 +271,7 @@ def render(scene: Scene, options: Optional[RenderOptions] = None) -> RenderResul
         ids = kernel_ids
         scene_segments, scene_fragments = kernel.copy_records(segments), kernel.copy_records(fragments)
     else:
-        lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
+        lookup = screen.scene_lookup()
         ids = np.take(lookup, kernel_ids)  # -1 takes the last (and one out of range raises)
         scene_entries[:, 4] = np.take(lookup, entries[:, 4])
         scene_segments = kernel.renumbered(segments, ("left", "right"), lookup)

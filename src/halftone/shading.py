@@ -175,20 +175,19 @@ def _shape(image: np.ndarray, height: int, width: int, gray: bool) -> np.ndarray
 
 def _flat_table(scene: Scene, channels: int) -> np.ndarray:
     """Each scene polygon's own colour, and the background last (read-only, kept on the scene)."""
-    everyone = scene.derived.get("flat_table")
-    if everyone is None:
-        everyone = np.concatenate([scene.colors, scene.background[None, :]])
-        everyone.flags.writeable = False
-        scene.derived["flat_table"] = everyone
-    return everyone[:, :channels] if channels == 1 else everyone
+    table = scene.derived.get(("flat_table", channels))
+    if table is None:  # (contiguous: the kernel reads it as it is)
+        table = np.ascontiguousarray(np.concatenate([scene.colors, scene.background[None, :]])[:, :channels])
+        table.flags.writeable = False
+        scene.derived[("flat_table", channels)] = table
+    return table
 
 
 def scene_numbers(screen: ScreenPolygons, kernel_ids: np.ndarray, n_scene: int) -> np.ndarray:
     """Screen (kernel) polygon numbers as scene ones, int32, -1 kept."""
     if len(screen.source_index) == n_scene:
         return kernel_ids  # every polygon went to the kernel, in order (the projection keeps it)
-    lookup = np.append(screen.source_index.astype(np.int32), np.int32(-1))
-    return np.take(lookup, kernel_ids)  # -1 takes the last (and one out of range raises)
+    return np.take(screen.scene_lookup(), kernel_ids)  # -1 takes the last (and one out of range raises)
 
 
 def _flat(scene, screen, kernel_ids, channels, info, table=None, ids=None) -> np.ndarray:
