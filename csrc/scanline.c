@@ -316,6 +316,13 @@ static inline int relation_band(const scanline *s, const row_polygon *rp, double
 {
     const double lo = u - HT_SQUARE_MARGIN, hi = v + HT_SQUARE_MARGIN;
     const int32_t end = rp->f_first + rp->f_count;
+    /* Most polygons have one or two merged footprints on a row (a sliver,
+     * a triangle): test them directly before searching.  (The same answer:
+     * the footprints are disjoint and sorted.) */
+    const footprint *f = s->fp + rp->f_first;
+    if (rp->f_count <= 2 && ((f[0].hi >= lo && f[0].lo <= hi)
+                             || (rp->f_count == 2 && f[1].hi >= lo && f[1].lo <= hi)))
+        return HT_INTERSECTING;
     int32_t a = rp->f_first, b = end;
     while (a < b) {  /* first footprint ending at or after lo (they are disjoint and sorted) */
         const int32_t mid = (a + b) / 2;
@@ -403,12 +410,13 @@ static void antialias_pixel(scanline *s, int32_t x, int64_t s_lo, int64_t top,
         c->cand_surrounds[n++] = 0;
     }
     emit_run(s, x, 1, nearest_at_centre(s, s_lo, top, p_lo, p_seen, x + 0.5));
-    /* Classified against the row's x-intervals over the band: for exact
-     * areas the band is the pixel's rows and the segment its columns, so
-     * that was against the pixel's square.  With samples it was against
-     * their span, and the pixel is classified again, as the squares are. */
-    const int classified = s->aa == HT_AA_EXACT;
-    const int status = ht__antialias_pixel(c, x, s->run_row, n, classified, s->out, s->stats);
+    /* Classified already: the pixel's rectangle of the band is the square
+     * its samples span (all of the pixel for exact areas), as a pixel's
+     * square is in the other methods.  The footprints make the relation
+     * coarser (an edge's x-interval may reach the rectangle where the edge
+     * does not), never wrong: a surrounder surrounds, a polygon left out
+     * is disjoint, and one called intersecting is tested below. */
+    const int status = ht__antialias_pixel(c, x, s->run_row, n, 1, s->out, s->stats);
     if (status != HT_OK) s->status = status;
 }
 
@@ -457,6 +465,10 @@ static void visit_1d(scanline *s, int level, int32_t x0, int32_t size,
 
     if (top == s_lo && p_end == p_lo) {
         emit_run(s, x0, size, -1);
+        return;
+    }
+    if (top == s_lo + 1 && p_end == p_lo) {  /* one surrounder, nothing else: it */
+        emit_run(s, x0, size, s->rows[surround[s_lo]].k);
         return;
     }
 
