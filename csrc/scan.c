@@ -176,6 +176,24 @@ static void *sweep(void *arg)
     return NULL;
 }
 
+/* Are the records runs of one row each, already in raster order, each
+ * beginning where the last ended (the scan-line method's display file)? */
+static int runs_in_raster_order(const ht_display_file *d, int32_t width, int32_t height)
+{
+    if (d->n_segments != 0) return 0;
+    int32_t x = 0, y = 0;  /* where the next run must begin */
+    for (int64_t i = 0; i < d->n_entries; i++) {
+        const ht_entry *e = &d->entries[i];
+        if (e->h != 1 || e->y != y || e->x != x || e->w < 1 || e->w > width - x) return 0;
+        x += e->w;
+        if (x == width) {
+            x = 0;
+            y++;
+        }
+    }
+    return x == 0 && y == height;
+}
+
 int ht_scan(const ht_display_file *d, int32_t width, int32_t height, int32_t threads,
             void *scratch, size_t scratch_size, int32_t *ids)
 {
@@ -186,6 +204,18 @@ int ht_scan(const ht_display_file *d, int32_t width, int32_t height, int32_t thr
     const int64_t n64 = d->n_entries + d->n_segments;
     const size_t needed = ht_scan_scratch_size(n64, width, height, threads);
     if (!scratch || scratch_size < needed) return HT_ERR_SCRATCH;
+    if (runs_in_raster_order(d, width, height)) {
+        /* Sorted, and each row's current records are its own runs: the
+         * sweep would write each run where it lies, so write them there. */
+        int32_t *at = ids;
+        for (int64_t i = 0; i < d->n_entries; i++) {
+            /* (by value: ids might alias the records, for all C knows) */
+            const int32_t w = d->entries[i].w, polygon = d->entries[i].polygon;
+            for (int32_t j = 0; j < w; j++) at[j] = polygon;
+            at += w;
+        }
+        return HT_OK;
+    }
     const int32_t n = (int32_t)n64;
     const int32_t n_bands = scan_threads(threads, height);
 

@@ -24,6 +24,37 @@ def test_scan_is_independent_of_record_order():
     assert (kernel.scan(shuffled, 9, 6) == ids).all()
 
 
+
+def test_runs_in_raster_order_give_the_map_the_sweep_gives():
+    # The scan-line method's display file is runs of one row in raster
+    # order, which are written as they come; the same records in another
+    # order go through the sweep.
+    from halftone.bench_scenes import slivers
+    from halftone.camera import make_view, project_polygons
+    from halftone.scene import parse_scene
+
+    scene = parse_scene(slivers(120, 90))
+    view = make_view(scene.camera, 120, 90)
+    screen = project_polygons(scene.vertices, scene.offsets, view)
+    entries = kernel.subdivide(screen.kernel, 120, 90, method="scanline").entries
+    assert (entries[:, 3] == 1).all() and len(entries) > 90
+    shuffled = entries[np.random.default_rng(5).permutation(len(entries))]
+    ids = kernel.scan(entries, 120, 90)
+    assert np.array_equal(ids, kernel.scan(shuffled, 120, 90))
+    for x, y, w, _, p in entries:
+        assert (ids[y, x:x + w] == p).all()
+
+
+@pytest.mark.parametrize("entries", [
+    [[0, 0, 8, 1, 0], [0, 1, 3, 1, 1], [4, 1, 4, 1, 2]],   # a gap in a row
+    [[0, 0, 8, 1, 0], [0, 1, 5, 1, 1], [4, 1, 4, 1, 2]],   # an overlap in a row
+    [[0, 0, 8, 1, 0], [0, 1, 9, 1, 1]],                     # past the row's end
+    [[0, 0, 8, 1, 0]],                                      # rows missing
+])
+def test_runs_in_raster_order_that_do_not_tile_are_refused(entries):
+    with pytest.raises(KernelError, match="tile"):
+        kernel.scan(np.array(entries, dtype=np.int32), 8, 2)
+
 @pytest.mark.parametrize("entries", [
     [[0, 0, 4, 4, 0]],                                   # does not cover
     [[0, 0, 8, 8, 0], [0, 0, 1, 1, 1]],                  # overlaps
