@@ -109,6 +109,63 @@ static int32_t seen_at(const ht__coverage *c, const int32_t *cand, const uint8_t
     return best;
 }
 
+/* The winding numbers of polygon xy[begin..end) around the points (px[q],
+ * py[q]) whose bit q is set in `which`, in one pass over its edges: each
+ * as ht__winding gives it. */
+static void windings_at(const double *xy, int64_t begin, int64_t end, const double *px,
+                        const double *py, unsigned which, int *winding)
+{
+    for (int q = 0; q < 4; q++) winding[q] = 0;
+    double ax = xy[2 * (end - 1)], ay = xy[2 * (end - 1) + 1];
+    for (int64_t i = begin; i < end; i++) {
+        const double bx = xy[2 * i], by = xy[2 * i + 1];
+        for (int q = 0; q < 4; q++) {
+            if (!(which >> q & 1)) continue;
+            if (ay <= py[q]) {
+                if (by > py[q] && (bx - ax) * (py[q] - ay) - (by - ay) * (px[q] - ax) > 0) winding[q]++;
+            } else {
+                if (by <= py[q] && (bx - ax) * (py[q] - ay) - (by - ay) * (px[q] - ax) < 0) winding[q]--;
+            }
+        }
+        ax = bx;
+        ay = by;
+    }
+}
+
+/* The square's four quarters, each one sample at its centre: what seen_at
+ * finds at each, the candidates walked once for all four (and each
+ * polygon's edges once for the samples it is tested at). */
+static void seen_at_quarters(const ht__coverage *c, const int32_t *cand, const uint8_t *surrounds,
+                             int n, double x0, double y0, double half, int32_t *best)
+{
+    double px[4], py[4], best_key[4];
+    for (int q = 0; q < 4; q++) {
+        /* (as the quarter's own square would give its centre) */
+        px[q] = (x0 + (q & 1) * half) + 0.5 * half;
+        py[q] = (y0 + (q >> 1) * half) + 0.5 * half;
+        best[q] = -1;
+        best_key[q] = INFINITY;
+    }
+    for (int i = 0; i < n; i++) {
+        const int32_t k = cand[i];
+        double key[4];
+        unsigned test = 0;
+        for (int q = 0; q < 4; q++) {
+            key[q] = key_at(c, k, px[q], py[q]);
+            if (best[q] >= 0 && (key[q] > best_key[q] || (key[q] == best_key[q] && k > best[q]))) continue;
+            test |= 1u << q;
+        }
+        if (!test) continue;
+        int winding[4] = {1, 1, 1, 1};
+        if (!surrounds[i]) windings_at(c->xy, c->offsets[k], c->offsets[k + 1], px, py, test, winding);
+        for (int q = 0; q < 4; q++) {
+            if (!(test >> q & 1) || winding[q] == 0) continue;
+            best[q] = k;
+            best_key[q] = key[q];
+        }
+    }
+}
+
 /* --- Samples ------------------------------------------------------------- */
 
 static int exact_square(ht__coverage *c, double x0, double y0, double size,
@@ -203,6 +260,13 @@ static void sample_square(ht__coverage *c, double x0, double y0, double size, do
         return;
     }
     const double half = 0.5 * size;
+    if (!exact && half <= sample) {  /* the quarters are one sample each */
+        int32_t seen[4];
+        seen_at_quarters(c, sub, sub_s, m, x0, y0, half, seen);
+        c->tests += 4 * m;
+        for (int q = 0; q < 4; q++) add(c, seen[q], half * half);
+        return;
+    }
     for (int q = 0; q < 4; q++)
         sample_square(c, x0 + (q & 1) * half, y0 + (q >> 1) * half, half, sample,
                       sub, sub_s, m, depth + 1, 0);
