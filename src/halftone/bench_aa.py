@@ -45,6 +45,10 @@ Times are the best of ``--repeat`` whole pictures, or of more until the
 runs took ``--min-time`` seconds (short renders: the best of nine runs of a
 millisecond is mostly the machine's noise), fewer once they took
 ``--budget`` seconds; every renderer alike; a scene's parse is not timed.
+All the settings are timed so in ``--rounds`` rounds (every halftone
+setting, then every peer's, in turn), each keeping its best round: a burst
+of the shared machine's load then spoils one round of a setting, not its
+time.
 A scene keeps what no view changes (its closed surfaces) from its first
 render, as the peers' arrays are made before their timed part, so the
 repeats are of a scene rendered before; ``first_time_s`` is one render of
@@ -76,6 +80,7 @@ import dataclasses
 import math
 import multiprocessing
 import os
+import pickle
 import sys
 import time
 from typing import Dict, List, Optional, Tuple
@@ -165,7 +170,9 @@ class HalftoneWorker:
     killed, by its own handle, and a new one started for the next)."""
 
     def __init__(self, scene_dict: dict, start_timeout: float = 300.0):
-        self.scene = scene_dict
+        # Kept pickled, for a worker started again: one object, not the
+        # dict's million, for the collections before the peers' timed runs.
+        self.scene = pickle.dumps(scene_dict, protocol=pickle.HIGHEST_PROTOCOL)
         self.ctx = multiprocessing.get_context("spawn")
         self.proc = None
         self.conn = None
@@ -177,7 +184,7 @@ class HalftoneWorker:
         self.proc.start()
         child.close()
         self.conn = parent
-        parent.send(self.scene)
+        parent.send_bytes(self.scene)  # (what send() would send: recv() unpickles it)
         if not self._wait(self.start_timeout):
             self._kill()
             raise RuntimeError("halftone worker did not start")
@@ -293,65 +300,94 @@ def bench_scene(name: str, width: int, height: int, args, peers,
         rows.append(r)
         return r
 
+    # The settings are timed in --rounds rounds, each of every halftone
+    # setting and then every peer's, and each keeps its best: a burst of the
+    # shared machine's load meets one setting's runs in one round, not all.
+    halftone_rows = {(m, s): row(f"halftone-{m}", f"aa{s}" if s != "exact" else "exact")
+                     for m in methods for s in settings}
+    peer_rows = {(p.name, s): row(p.name, s) for p in peers for s in p.settings}
     worker = HalftoneWorker(d)
+    states, failed = {}, {}
     try:
-        for m in methods:
-            for s in settings:
-                r = row(f"halftone-{m}", f"aa{s}" if s != "exact" else "exact")
-                bc.progress(f"aa {name}: halftone {m} --aa {s}")
-                kind, got = worker.run(m, _aa_value(s), width, height,
-                                       args.repeat, args.budget, args.timeout,
-                                       threads=args.threads, min_time=args.min_time)
-                if kind != "ok":
-                    r.update(status=kind, note=got)
-                    continue
-                best = got["best"]
-                r.update(status="ok", time_s=best.get("wall"),
-                         runs=got["runs"], kernel_s=best.get("kernel"),
-                         shade_s=best.get("shade"),
-                         aa_pixels=got["aa_pixels"],
-                         fragments=got["fragments"],
-                         aa_exact_fallbacks=got["aa_exact_fallbacks"],
-                         first_time_s=got["first"])
-                r.update(error_metrics(got["image"], ref))
+        for rnd in range(max(1, args.rounds)):
+            for m in methods:
+                for s in settings:
+                    _time_halftone(halftone_rows[(m, s)], worker, m, s, args, ref, rnd)
+            if rnd == 0:
+                # Each peer's arrays are made (untimed) before any is timed,
+                # and the scene's dict dropped then, as halftone's worker drops
+                # it once parsed: the collection before each timed run would
+                # walk its million objects.
+                for p in peers:
+                    if any(not p.setting_skip(s) for s in p.settings):
+                        try:
+                            states[p.name] = p.prepare(d, colors)
+                        except Exception as e:
+                            failed[p.name] = f"failed: {type(e).__name__}: {e}"[:300]
+                d = None
+            for p in peers:
+                for s in p.settings:
+                    _time_peer(peer_rows[(p.name, s)], p, states.get(p.name), s,
+                               p.setting_skip(s) or failed.get(p.name), args, ref, name)
     finally:
         worker.close()
-
-    # Each peer's arrays are made (untimed) before any is timed, and the
-    # scene's dict dropped then, as halftone's worker drops it once parsed:
-    # the collection before each timed run would walk its million objects.
-    states, failed = {}, {}
-    for p in peers:
-        if any(not p.setting_skip(s) for s in p.settings):
-            try:
-                states[p.name] = p.prepare(d, colors)
-            except Exception as e:
-                failed[p.name] = f"failed: {type(e).__name__}: {e}"[:300]
-    worker = d = None
-    for p in peers:
-        state = states.get(p.name)
-        for s in p.settings:
-            r = row(p.name, s)
-            why = p.setting_skip(s) or failed.get(p.name)
-            if why:
-                r.update(status="skipped", note=why)
-                continue
-            bc.progress(f"aa {name}: {p.name} {s}")
-            try:
-                if hasattr(p, "warm"):
-                    p.warm(state, s)
-                img, best, runs = bc.repeat_best(
-                    lambda: p.render(state, s), args.repeat, args.budget,
-                    min_time_s=args.min_time)
-            except Exception as e:
-                r.update(status="skipped",
-                         note=f"failed: {type(e).__name__}: {e}"[:300])
-                continue
-            r.update(status="ok", time_s=best["wall"], runs=runs)
-            r.update(error_metrics(img, ref))
-        if state is not None:
-            p.release(state)
+        for p in peers:
+            if states.get(p.name) is not None:
+                p.release(states[p.name])
     return rows, info
+
+
+def _keep_best(r: dict, times: dict) -> None:
+    """Into row r, the times of one round where its wall time is the best so far."""
+    if r["time_s"] is None or times["time_s"] < r["time_s"]:
+        r.update(times)
+
+
+def _time_halftone(r: dict, worker, method: str, setting, args, ref, rnd: int) -> None:
+    """One round of halftone's runs of one setting, into row r."""
+    if r["status"] not in (None, "ok"):
+        return  # (failed or timed out in an earlier round)
+    bc.progress(f"aa {r['scene']}: halftone {method} --aa {setting}"
+                + (f" (round {rnd + 1})" if rnd else ""))
+    kind, got = worker.run(method, _aa_value(setting), r["width"], r["height"],
+                           args.repeat, args.budget, args.timeout,
+                           threads=args.threads, min_time=args.min_time)
+    if kind != "ok":
+        r.update(status=kind, note=got)
+        return
+    best = got["best"]
+    _keep_best(r, {"time_s": best.get("wall"), "kernel_s": best.get("kernel"),
+                   "shade_s": best.get("shade")})
+    r["runs"] = (r["runs"] or 0) + got["runs"]
+    first = got["first"]
+    r["first_time_s"] = first if r["first_time_s"] is None else min(r["first_time_s"], first)
+    if r["status"] is None:  # (the picture is the same every round)
+        r.update(status="ok", aa_pixels=got["aa_pixels"], fragments=got["fragments"],
+                 aa_exact_fallbacks=got["aa_exact_fallbacks"])
+        r.update(error_metrics(got["image"], ref))
+
+
+def _time_peer(r: dict, peer, state, setting, why_not, args, ref, name: str) -> None:
+    """One round of an outside renderer's runs of one setting, into row r."""
+    if why_not or r["status"] not in (None, "ok"):
+        if r["status"] is None:
+            r.update(status="skipped", note=why_not)
+        return
+    bc.progress(f"aa {name}: {peer.name} {setting}")
+    try:
+        if hasattr(peer, "warm"):
+            peer.warm(state, setting)
+        img, best, runs = bc.repeat_best(
+            lambda: peer.render(state, setting), args.repeat, args.budget,
+            min_time_s=args.min_time)
+    except Exception as e:
+        r.update(status="skipped", note=f"failed: {type(e).__name__}: {e}"[:300])
+        return
+    _keep_best(r, {"time_s": best["wall"]})
+    r["runs"] = (r["runs"] or 0) + runs
+    if r["status"] is None:
+        r["status"] = "ok"
+        r.update(error_metrics(img, ref))
 
 
 # --- target (c): cost against edge length ----------------------------------
@@ -725,6 +761,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                     help="seconds a setting's runs go on for at least, past "
                          "--repeat, every renderer alike (default 0.25; at "
                          f"most {bc.MAX_RUNS} runs, and --budget stops them first)")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="rounds of every renderer's settings in turn, each setting "
+                         "keeping its best (default 2)")
     ap.add_argument("--timeout", type=float, default=10.0,
                     help="stop a halftone run after this many seconds "
                          "(default 10)")
@@ -787,7 +826,8 @@ def run(args) -> int:
         f"halftone bench aa: {args.width}x{args.height}, flat colours, "
         f"whole-picture time, best of {args.repeat} runs or more, until they "
         f"took {args.min_time:g} s (at most {bc.MAX_RUNS}; fewer once they took "
-        f"{args.budget:g} s); errors in levels of 255 against the reference",
+        f"{args.budget:g} s), in each of {max(1, args.rounds)} rounds of every setting; "
+        f"errors in levels of 255 against the reference",
         reference_text(infos, args.ref_factor),
         "outside renderers:\n" + "\n".join(peer_notes),
         results_table(rows),
