@@ -191,6 +191,26 @@ def test_bad_limit_variables_are_bad_input(tmp_path, name, value, expect):
     run_hostile(tmp_path, scene_text(polygons=[{"vertices": TRI}]), expect, env={name: value})
 
 
+
+def test_limits_read_from_the_environment_as_from_a_mapping(monkeypatch):
+    # current_limits() reads os.environ's own dict (a fast path); every
+    # variable, set, unset and blank, must read as the mapping gives it.
+    from halftone.limits import ENVIRONMENT, Limits
+    values = {"max_side": "4096", "max_pixels": "1_000_000", "max_vertices": " 77 ",
+              "max_file_bytes": "", "max_coordinate": "1e50", "planarity": "0.01"}
+    for field, name in ENVIRONMENT.items():
+        monkeypatch.setenv(name, values[field])
+    mapping = {name: values[field] for field, name in ENVIRONMENT.items()}
+    assert current_limits() == current_limits(mapping)
+    assert current_limits() == Limits(max_side=4096, max_pixels=1_000_000, max_vertices=77,
+                                      max_coordinate=1e50, planarity=0.01)
+    for name in ENVIRONMENT.values():
+        monkeypatch.delenv(name)
+    assert current_limits() == Limits()
+    monkeypatch.setenv("HALFTONE_MAX_PIXELS", "lots")
+    with pytest.raises(LimitError, match="HALFTONE_MAX_PIXELS"):
+        current_limits()
+
 def test_planarity_tolerates_rounding_far_from_the_origin():
     # A unit square a billion units away is planar to 1e-7 of its size after
     # rounding; a bow tie with no net area is planar too (Newell's normal cancels).

@@ -68,10 +68,26 @@ _NONE_SET = [None] * len(_VARIABLES)
 _DEFAULTS = Limits()
 
 
+#: The variables' names as os.environ keeps them (encoded) on POSIX.
+_ENCODED_NAMES = tuple(os.fsencode(name) for _, name, _ in _VARIABLES) if os.name == "posix" else ()
+
+
+def _variable_texts(environ: Optional[Mapping[str, str]]) -> list:
+    """Each limit's variable's text, or None where it is not set."""
+    data = getattr(os.environ, "_data", None) if environ is None and _ENCODED_NAMES else None
+    if isinstance(data, dict):
+        # os.environ's own dict of encoded names and values (CPython's, on
+        # POSIX; os.environ[...] = ... and monkeypatch.setenv keep it): six
+        # lookups in it, where six os.environ.get()s run some thirty Python
+        # frames, 10-18 microseconds of a small render
+        return [None if v is None else os.fsdecode(v) for v in map(data.get, _ENCODED_NAMES)]
+    environ = os.environ if environ is None else environ
+    return [environ.get(name) for _, name, _ in _VARIABLES]
+
+
 def current_limits(environ: Optional[Mapping[str, str]] = None) -> Limits:
     """The defaults, overridden by any of the HALFTONE_MAX_* variables set."""
-    environ = os.environ if environ is None else environ
-    texts = [environ.get(name) for _, name, _ in _VARIABLES]
+    texts = _variable_texts(environ)
     if texts == _NONE_SET:
         return _DEFAULTS  # (as a render finds them, most of the time)
     values = {}
