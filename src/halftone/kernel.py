@@ -242,6 +242,12 @@ _STAT_FIELDS = ("classification_tests", "edge_tests", "depth_tests", "polygons_s
                 "aa_edge_to_edge")
 
 
+#: Where each int64 counter of ht_stats is, in int64s from its start.
+_STAT_AT = {name: ffi.offsetof("ht_stats", name) // 8
+            for name in _STAT_FIELDS + ("squares_per_level", "polygons_per_level", "between_pixel_centres")}
+assert ffi.sizeof("ht_stats") % 8 == 0 and all(ffi.offsetof("ht_stats", n) % 8 == 0 for n in _STAT_AT)
+
+
 @dataclass(frozen=True)
 class SubdivisionStats:
     squares_per_level: list
@@ -340,11 +346,15 @@ def subdivide(polygons: KernelPolygons, width: int, height: int, method: str = "
         raise ValueError(NOT_FINITE)
     _check("ht_subdivide", status)
     levels = stats.levels
+    # The counters in one go, as Python ints (field by field through cffi,
+    # a quarter of this call's own time for a small scene)
+    values = np.frombuffer(ffi.buffer(stats), dtype=np.int64).tolist()
+    squares, polygons = _STAT_AT["squares_per_level"], _STAT_AT["polygons_per_level"]
     result = SubdivisionStats(
-        squares_per_level=[int(stats.squares_per_level[i]) for i in range(levels)],
-        polygons_per_level=[int(stats.polygons_per_level[i]) for i in range(levels)],
-        counts={name: int(getattr(stats, name)) for name in _STAT_FIELDS},
-        between_pixel_centres=int(stats.between_pixel_centres),
+        squares_per_level=values[squares: squares + levels],
+        polygons_per_level=values[polygons: polygons + levels],
+        counts={name: values[_STAT_AT[name]] for name in _STAT_FIELDS},
+        between_pixel_centres=values[_STAT_AT["between_pixel_centres"]],
     )
     table = None
     if translucent is not None:
@@ -684,7 +694,13 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
     _check("ht_project", status)
     k, m = out.n_polygons, out.n_vertices
     xy, out_offsets, planes = xy[:m], out_offsets[: k + 1], planes[:k]
-    share_coplanar_planes(planes, xy, out_offsets, view.width, view.height)
+    # share_coplanar_planes(planes, xy, out_offsets, ...), on the buffers at
+    # hand: its wrapper's checks and conversions were a fifth of this call
+    size = lib.ht_coplanar_scratch_size(k)
+    scratch = scratch_bytes(size)
+    status = lib.ht_share_coplanar_planes(out.planes, out.xy, out.offsets, k, m, view.width, view.height,
+                                          ffi.from_buffer(scratch), size, ffi.new("int64_t *"))
+    _check("ht_share_coplanar_planes", status)
     return Projection(xy, out_offsets, planes, normals[:k], h[:k], source[:k],
                       int(out.dropped), int(out.culled_behind), int(out.culled_outside),
                       int(out.culled_hidden))
