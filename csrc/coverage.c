@@ -109,9 +109,10 @@ static int32_t seen_at(const ht__coverage *c, const int32_t *cand, const uint8_t
     return best;
 }
 
-/* The winding numbers of polygon xy[begin..end) around the points (px[q],
- * py[q]) whose bit q is set in `which`, in one pass over its edges: each
- * as ht__winding gives it. */
+/* The winding numbers of polygon xy[begin..end) around the four points
+ * (px[q & 1], py[q >> 1]) whose bit q is set in `which`, in one pass over
+ * its edges: each as ht__winding gives it (the same products, in the same
+ * order; the rows' halves of them taken once a row). */
 static void windings_at(const double *xy, int64_t begin, int64_t end, const double *px,
                         const double *py, unsigned which, int *winding)
 {
@@ -119,12 +120,17 @@ static void windings_at(const double *xy, int64_t begin, int64_t end, const doub
     double ax = xy[2 * (end - 1)], ay = xy[2 * (end - 1) + 1];
     for (int64_t i = begin; i < end; i++) {
         const double bx = xy[2 * i], by = xy[2 * i + 1];
-        for (int q = 0; q < 4; q++) {
-            if (!(which >> q & 1)) continue;
-            if (ay <= py[q]) {
-                if (by > py[q] && (bx - ax) * (py[q] - ay) - (by - ay) * (px[q] - ax) > 0) winding[q]++;
-            } else {
-                if (by <= py[q] && (bx - ax) * (py[q] - ay) - (by - ay) * (px[q] - ax) < 0) winding[q]--;
+        for (int row = 0; row < 2; row++) {
+            const double y = py[row];
+            const int up = ay <= y;
+            if (up ? !(by > y) : !(by <= y)) continue;  /* the ray of this row does not cross it */
+            const double t = (bx - ax) * (y - ay);
+            for (int col = 0; col < 2; col++) {
+                const int q = 2 * row + col;
+                if (!(which >> q & 1)) continue;
+                const double side = t - (by - ay) * (px[col] - ax);
+                if (up) winding[q] += side > 0;
+                else winding[q] -= side < 0;
             }
         }
         ax = bx;
@@ -146,6 +152,7 @@ static void seen_at_quarters(const ht__coverage *c, const int32_t *cand, const u
         best[q] = -1;
         best_key[q] = INFINITY;
     }
+    const double cols[2] = {px[0], px[1]}, rows[2] = {py[0], py[2]};
     for (int i = 0; i < n; i++) {
         const int32_t k = cand[i];
         double key[4];
@@ -157,7 +164,7 @@ static void seen_at_quarters(const ht__coverage *c, const int32_t *cand, const u
         }
         if (!test) continue;
         int winding[4] = {1, 1, 1, 1};
-        if (!surrounds[i]) windings_at(c->xy, c->offsets[k], c->offsets[k + 1], px, py, test, winding);
+        if (!surrounds[i]) windings_at(c->xy, c->offsets[k], c->offsets[k + 1], cols, rows, test, winding);
         for (int q = 0; q < 4; q++) {
             if (!(test >> q & 1) || winding[q] == 0) continue;
             best[q] = k;
@@ -1209,7 +1216,7 @@ int ht__pixel_coverage(ht__coverage *c, int32_t px, int32_t py,
     c->fallbacks = 0;
     c->edge_to_edge = 0;
     const int levels = c->aa == HT_AA_EXACT ? HT_AA_EXACT_FALLBACK : c->aa;
-    const double sample = ldexp(1.0, -levels);
+    const double sample = 1.0 / (double)(1 << levels);  /* (exact; ldexp was a call a pixel) */
     if (c->aa == HT_AA_EXACT && n > 2 * c->max_exact_candidates) {
         /* more polygons in one pixel than slabs can afford: 16 x 16 samples */
         c->aa = HT_AA_EXACT_FALLBACK;
