@@ -353,7 +353,8 @@ def _time_halftone(r: dict, worker, method: str, setting, args, ref, rnd: int) -
                            args.repeat, args.budget, args.timeout,
                            threads=args.threads, min_time=args.min_time)
     if kind != "ok":
-        r.update(status=kind, note=got)
+        if r["status"] is None:  # (a later round's failure leaves an earlier round's time)
+            r.update(status=kind, note=got)
         return
     best = got["best"]
     _keep_best(r, {"time_s": best.get("wall"), "kernel_s": best.get("kernel"),
@@ -381,7 +382,8 @@ def _time_peer(r: dict, peer, state, setting, why_not, args, ref, name: str) -> 
             lambda: peer.render(state, setting), args.repeat, args.budget,
             min_time_s=args.min_time)
     except Exception as e:
-        r.update(status="skipped", note=f"failed: {type(e).__name__}: {e}"[:300])
+        if r["status"] is None:  # (a later round's failure leaves an earlier round's time)
+            r.update(status="skipped", note=f"failed: {type(e).__name__}: {e}"[:300])
         return
     _keep_best(r, {"time_s": best["wall"]})
     r["runs"] = (r["runs"] or 0) + runs

@@ -68,19 +68,30 @@ _NONE_SET = [None] * len(_VARIABLES)
 _DEFAULTS = Limits()
 
 
-#: The variables' names as os.environ keeps them (encoded) on POSIX.
-_ENCODED_NAMES = tuple(os.fsencode(name) for _, name, _ in _VARIABLES) if os.name == "posix" else ()
+def _environ_keys() -> tuple:
+    """The variables' names as os.environ keeps them in its own dict (its
+    encodekey: bytes on POSIX), or () where it keeps none."""
+    encode = getattr(os.environ, "encodekey", None)
+    if not (callable(encode) and isinstance(getattr(os.environ, "_data", None), dict)
+            and callable(getattr(os.environ, "decodevalue", None))):
+        return ()
+    return tuple(encode(name) for _, name, _ in _VARIABLES)
+
+
+_ENVIRON_KEYS = _environ_keys()
 
 
 def _variable_texts(environ: Optional[Mapping[str, str]]) -> list:
     """Each limit's variable's text, or None where it is not set."""
-    data = getattr(os.environ, "_data", None) if environ is None and _ENCODED_NAMES else None
+    data = getattr(os.environ, "_data", None) if environ is None and _ENVIRON_KEYS else None
     if isinstance(data, dict):
-        # os.environ's own dict of encoded names and values (CPython's, on
-        # POSIX; os.environ[...] = ... and monkeypatch.setenv keep it): six
-        # lookups in it, where six os.environ.get()s run some thirty Python
-        # frames, 10-18 microseconds of a small render
-        return [None if v is None else os.fsdecode(v) for v in map(data.get, _ENCODED_NAMES)]
+        # os.environ's own dict, looked up by the keys its encodekey makes
+        # and read with its decodevalue (CPython's _Environ; os.environ[...]
+        # = ... and monkeypatch.setenv keep it): six lookups, where six
+        # os.environ.get()s run some thirty Python frames, 10-18
+        # microseconds of a small render
+        decode = os.environ.decodevalue
+        return [None if v is None else decode(v) for v in map(data.get, _ENVIRON_KEYS)]
     environ = os.environ if environ is None else environ
     return [environ.get(name) for _, name, _ in _VARIABLES]
 
