@@ -72,3 +72,36 @@ def test_huge_coordinates_far_from_the_origin():
     want, ambiguous = reference_ids(data)
     assert not ((got != want) & ~ambiguous).any()
     assert (got == base).mean() > 0.99
+
+
+def _half_plane(reach):
+    # A square whose one edge crosses the picture through (1/16, -1/8) at a
+    # slope of 2/3, its ends `reach` units (8 pixels a unit) out each way:
+    # every vertex exact in binary for a power-of-two reach, so that the
+    # edge is the same line however far its ends are.
+    u, v, c = np.array([0.75, 0.5, 0.0]), np.array([-0.5, 0.75, 0.0]), np.array([0.0625, -0.125, 0.0])
+    a, b = c - reach * u, c + reach * u
+    return parse_scene({
+        "width": 16, "height": 12,
+        "camera": {"projection": "orthographic", "scale": 1.0, "eye": [0, 0, 5], "target": [0, 0, 0],
+                   "up": [0, 1, 0]},
+        "polygons": [{"vertices": [p.tolist() for p in (a, b, b + reach * v, a + reach * v)],
+                      "color": [1, 1, 1]}]})
+
+
+@pytest.mark.parametrize("exponent", [20, 32, 40])
+@pytest.mark.parametrize("method", list(METHODS))
+def test_an_edge_with_far_ends_is_placed_to_its_own_precision(method, exponent):
+    # Ends 2^e units (2^(e+3) pixels) off give the picture of ends 8 units
+    # off, to a few ulps of the ends' coordinates (the rounding of the
+    # edge's own position, about 6e-16 of the reach here): the map at every
+    # pixel, the anti-aliased pictures to 2^-47 of the reach in pixels.
+    # (From 2^50 pixels on, the edge's place is itself uncertain by 1/8 of
+    # a pixel, in the input as in any arithmetic of doubles.)
+    reach = 2.0 ** exponent
+    bound = 2.0 ** -47 * reach * 8
+    for aa in (0, 2, "exact"):
+        near = render(_half_plane(8.0), RenderOptions(method=method, aa=aa, mode="flat"))
+        far = render(_half_plane(reach), RenderOptions(method=method, aa=aa, mode="flat"))
+        assert np.array_equal(far.ids, near.ids), (aa, np.count_nonzero(far.ids != near.ids))
+        assert np.abs(far.image - near.image).max() <= bound, (aa, np.abs(far.image - near.image).max())
