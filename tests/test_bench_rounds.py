@@ -50,3 +50,44 @@ def test_a_later_round_that_fails_leaves_the_earlier_time():
 def test_a_first_round_that_fails_is_not_run_again():
     row = rounds(["timeout", 0.001])
     assert row["status"] == "timeout" and row["time_s"] is None
+
+
+class Peer:
+    """An outside renderer whose rounds take the next of `answers` (a wall
+    time, or an exception to raise)."""
+
+    name = "made up"
+
+    def __init__(self, answers):
+        self.answers = list(answers)
+
+    def render(self, state, setting):
+        return np.zeros((2, 2, 3))
+
+
+def peer_rounds(monkeypatch, answers):
+    peer = Peer(answers)
+
+    def repeat_best(fn, repeat, budget, min_time_s=0.0):
+        answer = peer.answers.pop(0)
+        if isinstance(answer, Exception):
+            raise answer
+        return fn(), {"wall": answer}, 9
+    monkeypatch.setattr(bench_aa.bc, "repeat_best", repeat_best)
+    row = {k: None for k in bench_aa.COLUMNS}
+    args = argparse.Namespace(repeat=9, budget=1.0, min_time=0.25)
+    for _ in range(len(answers)):
+        bench_aa._time_peer(row, peer, None, "ss1", None, args, np.zeros((2, 2, 3)), "made up")
+    return row
+
+
+def test_a_peer_keeps_its_best_round(monkeypatch):
+    row = peer_rounds(monkeypatch, [0.004, 0.001, 0.002])
+    assert row["status"] == "ok" and row["time_s"] == 0.001 and row["runs"] == 27
+
+
+def test_a_peer_round_that_fails_after_one_that_timed_leaves_its_time(monkeypatch):
+    row = peer_rounds(monkeypatch, [0.004, RuntimeError("made up")])
+    assert row["status"] == "ok" and row["time_s"] == 0.004 and row["note"] is None
+    row = peer_rounds(monkeypatch, [RuntimeError("made up"), 0.004])
+    assert row["status"] == "skipped" and row["time_s"] is None and "made up" in row["note"]

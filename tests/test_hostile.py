@@ -191,7 +191,6 @@ def test_bad_limit_variables_are_bad_input(tmp_path, name, value, expect):
     run_hostile(tmp_path, scene_text(polygons=[{"vertices": TRI}]), expect, env={name: value})
 
 
-
 def test_limits_read_from_the_environment_as_from_a_mapping(monkeypatch):
     # current_limits() reads os.environ's own dict (a fast path); every
     # variable, set, unset and blank, must read as the mapping gives it.
@@ -210,6 +209,7 @@ def test_limits_read_from_the_environment_as_from_a_mapping(monkeypatch):
     monkeypatch.setenv("HALFTONE_MAX_PIXELS", "lots")
     with pytest.raises(LimitError, match="HALFTONE_MAX_PIXELS"):
         current_limits()
+
 
 def test_planarity_tolerates_rounding_far_from_the_origin():
     # A unit square a billion units away is planar to 1e-7 of its size after

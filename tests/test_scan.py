@@ -24,7 +24,6 @@ def test_scan_is_independent_of_record_order():
     assert (kernel.scan(shuffled, 9, 6) == ids).all()
 
 
-
 def test_runs_in_raster_order_give_the_map_the_sweep_gives():
     # The scan-line method's display file is runs of one row in raster
     # order, which are written as they come; the same records in another
@@ -50,10 +49,17 @@ def test_runs_in_raster_order_give_the_map_the_sweep_gives():
     [[0, 0, 8, 1, 0], [0, 1, 5, 1, 1], [4, 1, 4, 1, 2]],   # an overlap in a row
     [[0, 0, 8, 1, 0], [0, 1, 9, 1, 1]],                     # past the row's end
     [[0, 0, 8, 1, 0]],                                      # rows missing
+    [[0, 0, 8, 1, 0], [0, 0, 8, 1, 1]],                     # a row twice, the next missing
+    [[0, 0, 3, 1, 0], [4, 0, 5, 1, 1], [0, 1, 8, 1, 2]],   # a gap, the row's width all the same
+    [[0, 0, 0, 1, 0], [0, 0, 8, 1, 1], [0, 1, 8, 1, 2]],   # a run of no pixels
+    [[0, 0, -1, 1, 0], [-1, 0, 9, 1, 1], [0, 1, 8, 1, 2]],  # one of -1, before the row
 ])
 def test_runs_in_raster_order_that_do_not_tile_are_refused(entries):
+    # (the last four would tile as the fast path for runs counts them, were
+    # one of its checks left out: each check is needed to refuse one)
     with pytest.raises(KernelError, match="tile"):
         kernel.scan(np.array(entries, dtype=np.int32), 8, 2)
+
 
 @pytest.mark.parametrize("entries", [
     [[0, 0, 4, 4, 0]],                                   # does not cover
