@@ -694,13 +694,9 @@ def project(points: np.ndarray, offsets: np.ndarray, view,
     _check("ht_project", status)
     k, m = out.n_polygons, out.n_vertices
     xy, out_offsets, planes = xy[:m], out_offsets[: k + 1], planes[:k]
-    # share_coplanar_planes(planes, xy, out_offsets, ...), on the buffers at
-    # hand: its wrapper's checks and conversions were a fifth of this call
-    size = lib.ht_coplanar_scratch_size(k)
-    scratch = scratch_bytes(size)
-    status = lib.ht_share_coplanar_planes(out.planes, out.xy, out.offsets, k, m, view.width, view.height,
-                                          ffi.from_buffer(scratch), size, ffi.new("int64_t *"))
-    _check("ht_share_coplanar_planes", status)
+    # (on the buffers at hand: share_coplanar_planes' checks and conversions
+    # were a fifth of this call)
+    _share_coplanar(out.planes, out.xy, out.offsets, k, m, view.width, view.height)
     return Projection(xy, out_offsets, planes, normals[:k], h[:k], source[:k],
                       int(out.dropped), int(out.culled_behind), int(out.culled_outside),
                       int(out.culled_hidden))
@@ -722,13 +718,19 @@ def share_coplanar_planes(planes: np.ndarray, xy: np.ndarray, offsets: np.ndarra
     n = planes.shape[0]
     if len(offsets) != n + 1:
         raise ValueError(f"offsets: expected {n + 1} values, got {len(offsets)}")
+    return _share_coplanar(ffi.from_buffer("double[]", planes, require_writable=True),
+                           ffi.from_buffer("double[]", xy), ffi.from_buffer("int64_t[]", offsets),
+                           n, xy.shape[0], width, height)
+
+
+def _share_coplanar(planes, xy, offsets, n: int, n_vertices: int, width: int, height: int) -> int:
+    """ht_share_coplanar_planes on cffi pointers already checked; how many
+    polygons took another's plane."""
     size = lib.ht_coplanar_scratch_size(n)
     scratch = scratch_bytes(size)
     shared = ffi.new("int64_t *")
-    status = lib.ht_share_coplanar_planes(
-        ffi.from_buffer("double[]", planes, require_writable=True), ffi.from_buffer("double[]", xy),
-        ffi.from_buffer("int64_t[]", offsets), n, xy.shape[0], width, height,
-        ffi.from_buffer(scratch), size, shared)
+    status = lib.ht_share_coplanar_planes(planes, xy, offsets, n, n_vertices, width, height,
+                                          ffi.from_buffer(scratch), size, shared)
     _check("ht_share_coplanar_planes", status)
     return int(shared[0])
 
